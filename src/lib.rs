@@ -1,0 +1,21 @@
+//! Prot2Prot: photorealistic images of macromolecules from a simple
+//! "sketch" of atom discs and a trained pix2pix generator (ONNX).
+//!
+//! Stages, one module each: [`structure`] (PDB/mmCIF input) → [`viewport`]
+//! and [`scene`] (camera; geometry in [`geometry`]) → [`sketch`] →
+//! [`generator`] (ONNX Runtime; models in [`models`]) → [`colorize`] →
+//! [`encode`]. [`pipeline`] strings them together for every caller.
+
+pub mod colorize;
+pub mod encode;
+pub mod error;
+pub mod generator;
+pub mod geometry;
+pub mod models;
+pub mod pipeline;
+pub mod scene;
+pub mod sketch;
+pub mod structure;
+pub mod viewport;
+
+pub use error::{Error, Result};

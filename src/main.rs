@@ -1,0 +1,333 @@
+//! `prot2prot` command line: thin wrappers over the library pipeline.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+use prot2prot::colorize::Colorize;
+use prot2prot::error::Error;
+use prot2prot::generator::SessionOptions;
+use prot2prot::models::{Manifest, Registry};
+use prot2prot::pipeline::{self, RenderRequest};
+use prot2prot::sketch::SketchMode;
+use prot2prot::structure::{Filters, LoadLimits, Structure};
+use prot2prot::viewport::Viewport;
+use prot2prot::{encode, generator};
+
+#[derive(Parser)]
+#[command(name = "prot2prot", version, about = "Photorealistic images of macromolecules from PDB/mmCIF files", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a structure with a trained generator and write a PNG.
+    Render(RenderArgs),
+    /// Draw only the sketch (the generator's input), its simple variant and the scene JSON.
+    Sketch(SketchArgs),
+    /// Run every model's in-process reference check and print the differences.
+    Verify(ModelArgs),
+    /// List the installed models.
+    Models(ModelArgs),
+}
+
+#[derive(Args)]
+struct InputArgs {
+    /// Structure file: PDB or mmCIF, plain or gzip (format detected from content).
+    structure: PathBuf,
+    /// Viewport JSON, inline or @file, e.g. '{"dist":150,"rotation":[[1,0,0],[0,1,0],[0,0,1]]}'.
+    /// Also accepts "euler":{"x":..,"y":..,"z":..} (degrees), "pan":{"x":..,"y":..} (Å) and "fit":true.
+    #[arg(long, default_value = "{}")]
+    viewport: String,
+    /// Image size in pixels (square).
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Frame (MODEL) to draw, from 0.
+    #[arg(long, default_value_t = 0)]
+    frame: usize,
+    /// Keep water molecules (dropped by default).
+    #[arg(long)]
+    waters: bool,
+    /// Drop hydrogen atoms.
+    #[arg(long)]
+    no_hydrogens: bool,
+    /// Drop hetero groups (ligands, ions); modified polymer residues stay.
+    #[arg(long)]
+    no_hetero: bool,
+    /// Keep only these chains, comma-separated (e.g. A,B).
+    #[arg(long, value_delimiter = ',')]
+    chains: Option<Vec<String>>,
+}
+
+#[derive(Args)]
+struct ModelArgs {
+    /// Directory holding manifest.json and the ONNX models.
+    #[arg(long, env = "PROT2PROT_MODELS", default_value = "models")]
+    models: PathBuf,
+    /// Path to libonnxruntime.so.1.31.1 (default: ORT_DYLIB_PATH, then the project's .venv).
+    #[arg(long, env = "PROT2PROT_ORT_LIB")]
+    ort_lib: Option<PathBuf>,
+    /// Intra-op threads per inference (0 = all cores).
+    #[arg(long, env = "PROT2PROT_THREADS", default_value_t = 0)]
+    threads: usize,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Output PNG.
+    #[arg(long, short)]
+    out: PathBuf,
+    /// Style id (see `prot2prot models`).
+    #[arg(long, default_value = "simple_surf")]
+    style: String,
+    /// Tint colour, hex (#33aa55 or 33aa55); enables colorization.
+    #[arg(long)]
+    color: Option<String>,
+    /// Colorization strength, 0–1.
+    #[arg(long, requires = "color")]
+    color_strength: Option<f32>,
+    /// Colorization blend (blur radius at 1024 px).
+    #[arg(long, requires = "color")]
+    color_blend: Option<f32>,
+    /// Also write the sketch that was fed to the generator.
+    #[arg(long)]
+    sketch_out: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct SketchArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    /// Output sketch PNG.
+    #[arg(long, short)]
+    out: PathBuf,
+    /// Also write the simple sketch (largest disc only, no outline).
+    #[arg(long)]
+    simple_out: Option<PathBuf>,
+    /// Also write the scene JSON (camera-space atoms, radii, elements, projection).
+    #[arg(long)]
+    scene_out: Option<PathBuf>,
+    /// Sketch encoding: precise (this project's models) or compat (the original's quirks).
+    #[arg(long, value_enum, default_value = "precise")]
+    mode: Mode,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Mode {
+    Precise,
+    Compat,
+}
+
+/// Failures, with the exit code each maps to.
+enum Failure {
+    /// 3: the input structure, viewport or options are unusable.
+    Input(String),
+    /// 4: models or ONNX Runtime are missing or refused.
+    Model(String),
+    /// 1: anything else (e.g. cannot write the output).
+    Other(String),
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        match e {
+            Error::Model(m) => Failure::Model(m.to_string()),
+            Error::Encode(m) => Failure::Other(m),
+            other => Failure::Input(other.to_string()),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => render(a),
+        Command::Sketch(a) => sketch(a),
+        Command::Verify(a) => verify(a),
+        Command::Models(a) => list_models(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            let (code, msg) = match f {
+                Failure::Input(m) => (3, m),
+                Failure::Model(m) => (4, m),
+                Failure::Other(m) => (1, m),
+            };
+            eprintln!("prot2prot: error: {msg}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn load_input(a: &InputArgs) -> Result<(Structure, Viewport), Failure> {
+    let vp_text = match a.viewport.strip_prefix('@') {
+        Some(path) => std::fs::read_to_string(path)
+            .map_err(|e| Failure::Input(format!("viewport file {path}: {e}")))?,
+        None => a.viewport.clone(),
+    };
+    let viewport = Viewport::parse(&vp_text).map_err(|e| Failure::from(Error::from(e)))?;
+    let filters = Filters {
+        waters: a.waters,
+        hydrogens: !a.no_hydrogens,
+        hetero: !a.no_hetero,
+        chains: a.chains.clone(),
+    };
+    let structure = Structure::from_path(&a.structure, &filters, &LoadLimits::default())
+        .map_err(|e| Failure::from(Error::from(e)))?;
+    Ok((structure, viewport))
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    std::fs::write(path, bytes).map_err(|e| Failure::Other(format!("{}: {e}", path.display())))
+}
+
+fn write_png(path: &Path, img: &image::RgbImage) -> Result<(), Failure> {
+    write(path, &encode::png(img)?)
+}
+
+fn load_registry(a: &ModelArgs) -> Result<Registry, Failure> {
+    let opts = SessionOptions {
+        intra_threads: a.threads,
+    };
+    Registry::load(&a.models, a.ort_lib.as_deref(), opts).map_err(|e| Failure::Model(e.to_string()))
+}
+
+fn render(a: RenderArgs) -> Result<(), Failure> {
+    let t0 = Instant::now();
+    let (structure, viewport) = load_input(&a.input)?;
+    let colorize = a
+        .color
+        .as_deref()
+        .map(|c| Colorize::new(c, a.color_strength, a.color_blend))
+        .transpose()?;
+    let t_load = t0.elapsed();
+    let registry = load_registry(&a.model)?;
+    for r in &registry.refused {
+        eprintln!("prot2prot: warning: model {} refused: {}", r.id, r.error);
+    }
+    let req = RenderRequest {
+        style: &a.style,
+        size: a.input.size,
+        viewport,
+        frame: a.input.frame,
+        colorize,
+    };
+    let out = pipeline::render(&structure, &registry, &req)?;
+    write_png(&a.out, &out.image)?;
+    if let Some(p) = &a.sketch_out {
+        write_png(p, &out.sketched.sketch.full)?;
+    }
+    let scene = &out.sketched.scene;
+    eprintln!(
+        "wrote {} ({}², style {}, model {}): {} atoms drawn, {} off canvas; load {:.0} ms, sketch {:.1} ms, inference {:.0} ms, colorize {:.1} ms",
+        a.out.display(),
+        a.input.size,
+        a.style,
+        out.model_id,
+        scene.atoms.len(),
+        scene.atoms_off_canvas,
+        t_load.as_secs_f64() * 1e3,
+        out.timings.sketch * 1e3,
+        out.timings.inference * 1e3,
+        out.timings.colorize * 1e3
+    );
+    println!("{}", scene.viewport.to_json());
+    Ok(())
+}
+
+fn sketch(a: SketchArgs) -> Result<(), Failure> {
+    let (structure, viewport) = load_input(&a.input)?;
+    let mode = match a.mode {
+        Mode::Precise => SketchMode::Precise,
+        Mode::Compat => SketchMode::Compat,
+    };
+    let s = pipeline::sketch(
+        &structure,
+        a.input.frame,
+        &viewport,
+        a.input.size,
+        mode,
+        a.simple_out.is_some(),
+    )?;
+    write_png(&a.out, &s.sketch.full)?;
+    if let (Some(p), Some(img)) = (&a.simple_out, &s.sketch.simple) {
+        write_png(p, img)?;
+    }
+    if let Some(p) = &a.scene_out {
+        let json = serde_json::to_vec(&s.scene.to_json(mode.version()))
+            .map_err(|e| Failure::Other(e.to_string()))?;
+        write(p, &json)?;
+    }
+    let r = &structure.report;
+    eprintln!(
+        "wrote {}: {} atoms drawn, {} off canvas (read {}, dropped: waters {}, hydrogens {}, hetero {}, chains {}, altloc {}; elements guessed {})",
+        a.out.display(),
+        s.scene.atoms.len(),
+        s.scene.atoms_off_canvas,
+        r.atoms_read,
+        r.waters_dropped,
+        r.hydrogens_dropped,
+        r.hetero_dropped,
+        r.chain_filtered,
+        r.altloc_dropped,
+        r.elements_guessed
+    );
+    println!("{}", s.scene.viewport.to_json());
+    Ok(())
+}
+
+fn verify(a: ModelArgs) -> Result<(), Failure> {
+    let registry = load_registry(&a)?;
+    if registry.models.is_empty() && registry.refused.is_empty() {
+        return Err(Failure::Model(
+            prot2prot::error::ModelError::NoModels {
+                dir: a.models.display().to_string(),
+            }
+            .to_string(),
+        ));
+    }
+    for m in &registry.models {
+        println!(
+            "PASS {:<24} max|Δ| = {:.3e} (limit {:.0e}), sha256 ok, sketch {}",
+            m.entry.id, m.reference.max_abs_diff, m.reference.tolerance, m.entry.sketch_version
+        );
+    }
+    for r in &registry.refused {
+        println!("FAIL {:<24} {}", r.id, r.error);
+    }
+    if registry.refused.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::Model(format!(
+            "{} of {} models failed verification",
+            registry.refused.len(),
+            registry.refused.len() + registry.models.len()
+        )))
+    }
+}
+
+fn list_models(a: ModelArgs) -> Result<(), Failure> {
+    let manifest = Manifest::read(&a.models).map_err(|e| Failure::Model(e.to_string()))?;
+    if manifest.models.is_empty() {
+        println!("no models in {}", a.models.display());
+    }
+    for m in &manifest.models {
+        let size = std::fs::metadata(a.models.join(&m.file))
+            .map(|md| format!("{:.1} MB", md.len() as f64 / 1e6))
+            .unwrap_or_else(|_| "missing".into());
+        println!(
+            "{:<24} style {:<14} {:<16} sizes {:?}  sketch {}  {}",
+            m.id, m.style, m.display_name, m.sizes, m.sketch_version, size
+        );
+    }
+    let _ = generator::ORT_LIB_NAME;
+    Ok(())
+}

@@ -1,0 +1,107 @@
+//! The one render pipeline: structure → camera → sketch → generator →
+//! colorize. The CLI, the HTTP service and the training tools all call
+//! these functions.
+
+use std::time::Instant;
+
+use image::RgbImage;
+use serde::Serialize;
+
+use crate::colorize::{self, Colorize};
+use crate::error::{Error, Result};
+use crate::generator;
+use crate::models::Registry;
+use crate::scene::Scene;
+use crate::sketch::{self, Sketch, SketchMode};
+use crate::structure::Structure;
+use crate::viewport::Viewport;
+
+/// Sketch sizes accepted when no model constrains the size.
+pub const SKETCH_SIZES: std::ops::RangeInclusive<u32> = 16..=4096;
+
+/// Seconds spent per stage.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Timings {
+    pub sketch: f64,
+    pub inference: f64,
+    pub colorize: f64,
+}
+
+pub struct Sketched {
+    pub scene: Scene,
+    pub sketch: Sketch,
+}
+
+/// Places the camera and draws the sketch of one frame.
+pub fn sketch(
+    structure: &Structure,
+    frame: usize,
+    viewport: &Viewport,
+    size: u32,
+    mode: SketchMode,
+    simple: bool,
+) -> Result<Sketched> {
+    if !SKETCH_SIZES.contains(&size) {
+        return Err(Error::Options {
+            option: "size",
+            message: format!(
+                "must be between {} and {} pixels, got {size}",
+                SKETCH_SIZES.start(),
+                SKETCH_SIZES.end()
+            ),
+        });
+    }
+    let scene = Scene::build(structure.frame(frame)?, viewport, size);
+    let sketch = sketch::draw(&scene, mode, simple);
+    Ok(Sketched { scene, sketch })
+}
+
+#[derive(Clone, Debug)]
+pub struct RenderRequest<'a> {
+    pub style: &'a str,
+    pub size: u32,
+    pub viewport: Viewport,
+    pub frame: usize,
+    pub colorize: Option<Colorize>,
+}
+
+pub struct Rendered {
+    pub image: RgbImage,
+    pub sketched: Sketched,
+    pub model_id: String,
+    pub timings: Timings,
+}
+
+/// Renders one frame with the model serving the requested style and size.
+pub fn render(structure: &Structure, models: &Registry, req: &RenderRequest) -> Result<Rendered> {
+    let model = models.find(req.style, req.size)?;
+    let t0 = Instant::now();
+    let sketched = sketch(
+        structure,
+        req.frame,
+        &req.viewport,
+        req.size,
+        model.sketch_mode,
+        req.colorize.is_some(),
+    )?;
+    let t1 = Instant::now();
+    let out = model
+        .generator
+        .run(generator::to_tensor(&sketched.sketch.full).view())?;
+    let mut image = generator::to_image(out.view())?;
+    let t2 = Instant::now();
+    if let (Some(c), Some(simple)) = (&req.colorize, &sketched.sketch.simple) {
+        image = colorize::apply(&image, simple, c);
+    }
+    let t3 = Instant::now();
+    Ok(Rendered {
+        image,
+        sketched,
+        model_id: model.entry.id.clone(),
+        timings: Timings {
+            sketch: (t1 - t0).as_secs_f64(),
+            inference: (t2 - t1).as_secs_f64(),
+            colorize: (t3 - t2).as_secs_f64(),
+        },
+    })
+}
