@@ -1,7 +1,8 @@
 //! The sketch: the generator's input image. Each atom is three concentric
 //! anti-aliased discs (a spherical gradient) with a depth-grey outline,
 //! painted far to near. Red/green encode the element class, blue the depth
-//! (B = 255·d/d_max: near is dark, as in the original code).
+//! (B = 255·d/d_max: near is dark, as in the original code). Pixels are
+//! composited in floating point and rounded once.
 //!
 //! Two modes, versioned so a model is never fed a sketch it was not trained
 //! on:
@@ -12,6 +13,7 @@
 //!   radii floored, depth offsets taken in pixels. For original-style models.
 
 use image::RgbImage;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{self, ElementClass};
@@ -77,39 +79,66 @@ struct Disc {
 }
 
 fn quantize(v: f32) -> f32 {
-    v.round().clamp(0.0, 255.0)
+    round_byte(v.max(0.0)) as f32
 }
 
-fn disc(scene: &Scene, i: usize, mode: SketchMode) -> Disc {
-    let a = &scene.atoms[i];
+/// An atom projected to the image, compact so that sorting and binning a
+/// million of them stay sequential in memory.
+#[derive(Clone, Copy)]
+struct Projected {
+    /// Shading depth (Å).
+    d: f32,
+    u: f32,
+    v: f32,
+    r_px: f32,
+    /// Van der Waals radius (Å).
+    vdw: f32,
+    code: (u8, u8),
+}
+
+fn project(scene: &Scene) -> Vec<Projected> {
     let proj = &scene.projection;
-    let (u, v) = proj.project(a.pos);
-    let r_px = proj.radius_px(a.radius, a.pos.z);
-    let d = geometry::depth(a.pos);
-    let scale = 255.0 / scene.d_max;
-    let (rr, gg) = element_code(a.class);
-    let (rr, gg) = (rr as f32, gg as f32);
+    scene
+        .atoms
+        .iter()
+        .map(|a| {
+            let (u, v) = proj.project(a.pos);
+            Projected {
+                d: geometry::depth(a.pos),
+                u,
+                v,
+                r_px: proj.radius_px(a.radius, a.pos.z),
+                vdw: a.radius,
+                code: element_code(a.class),
+            }
+        })
+        .collect()
+}
+
+fn disc(a: &Projected, d_max: f32, mode: SketchMode) -> Disc {
+    let scale = 255.0 / d_max;
+    let (rr, gg) = (a.code.0 as f32, a.code.1 as f32);
     let mut r = [0.0; 3];
     let mut c = [[0.0; 3]; 3];
     for (k, f) in STEPS.iter().enumerate() {
         let lift = (1.0 - f * f).sqrt();
         let (rk, dk) = match mode {
-            SketchMode::Precise => (f * r_px, d - a.radius * lift),
-            SketchMode::Compat => ((f * r_px).floor(), d - r_px * lift),
+            SketchMode::Precise => (f * a.r_px, a.d - a.vdw * lift),
+            SketchMode::Compat => ((f * a.r_px).floor(), a.d - a.r_px * lift),
         };
         r[k] = rk;
         c[k] = [rr, gg, quantize(dk * scale)];
     }
     let (cx, cy) = match mode {
-        SketchMode::Precise => (u, v),
-        SketchMode::Compat => (u.trunc(), v.trunc()),
+        SketchMode::Precise => (a.u, a.v),
+        SketchMode::Compat => (a.u.trunc(), a.v.trunc()),
     };
     Disc {
         cx,
         cy,
         r,
         c,
-        grey: quantize(d * scale),
+        grey: quantize(a.d * scale),
     }
 }
 
@@ -120,87 +149,350 @@ fn cov(radius: f32, dist: f32) -> f32 {
     (radius - dist + 0.5).clamp(0.0, 1.0)
 }
 
+/// Side of the square tiles that track which parts of the canvas are
+/// already opaque, so hidden atoms are skipped without touching pixels.
+const TILE: usize = 16;
+/// Rows per band. The image is drawn one band at a time so the band's
+/// float canvas (16 bytes a pixel: 1 MiB at 1024 px wide) stays in cache.
+const BAND: usize = 64;
+/// Remaining transmittance under which a pixel counts as opaque: whatever
+/// lies behind could change it by less than half a level of 255.
+const OPAQUE_BELOW: f32 = 0.5 / 255.0;
+
+/// One band of the image, painted front to back: per pixel the
+/// accumulated colour `c` and the remaining transmittance `t`. Compositing
+/// each atom *under* what is already there is the same "over" operation as
+/// the original's far-to-near painting (over is associative), but pixels
+/// (and whole tiles) that are already opaque need no more work, which is
+/// what makes million-atom scenes cheap: most atoms are hidden.
+struct Canvas {
+    width: usize,
+    /// First image row of the band, and its height.
+    y0: usize,
+    rows: usize,
+    c: Vec<[f32; 3]>,
+    t: Vec<f32>,
+    tiles_x: usize,
+    /// Opaque pixels per tile.
+    opaque: Vec<u16>,
+}
+
+impl Canvas {
+    fn new(width: usize) -> Canvas {
+        let tiles_x = width.div_ceil(TILE);
+        Canvas {
+            width,
+            y0: 0,
+            rows: 0,
+            c: vec![[0.0; 3]; width * BAND],
+            t: vec![1.0; width * BAND],
+            tiles_x,
+            opaque: vec![0; tiles_x * BAND.div_ceil(TILE)],
+        }
+    }
+
+    /// Clears the canvas for image rows [y0, y0 + rows).
+    fn reset(&mut self, y0: usize, rows: usize) {
+        self.y0 = y0;
+        self.rows = rows;
+        self.c.fill([0.0; 3]);
+        self.t.fill(1.0);
+        self.opaque.fill(0);
+    }
+
+    /// Adds a layer with premultiplied colour `p` and coverage `a` under
+    /// pixel `x` of band row `y`.
+    #[inline(always)]
+    fn under(&mut self, x: usize, y: usize, p: [f32; 3], a: f32) {
+        let i = y * self.width + x;
+        let t = self.t[i];
+        if a <= 0.0 {
+            return;
+        }
+        let c = &mut self.c[i];
+        for k in 0..3 {
+            c[k] += t * p[k];
+        }
+        let rest = t * (1.0 - a);
+        // Below half a grey level nothing behind can show: call it opaque
+        // so the pixel (and its tile) can be skipped from now on.
+        if rest < OPAQUE_BELOW {
+            self.t[i] = 0.0;
+            self.opaque[(y / TILE) * self.tiles_x + x / TILE] += 1;
+        } else {
+            self.t[i] = rest;
+        }
+    }
+
+    /// Whether every pixel of the half-open box (image coordinates, rows
+    /// within the band) is already opaque.
+    fn hidden(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> bool {
+        let (y0, y1) = (y0 - self.y0, y1 - self.y0);
+        if x0 >= x1 || y0 >= y1 {
+            return true;
+        }
+        for ty in y0 / TILE..=(y1 - 1) / TILE {
+            let h = (self.rows - ty * TILE).min(TILE);
+            for tx in x0 / TILE..=(x1 - 1) / TILE {
+                let w = (self.width - tx * TILE).min(TILE);
+                if (self.opaque[ty * self.tiles_x + tx] as usize) < w * h {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Writes the band into its rows of the image (background black),
+    /// rounding once.
+    fn write_into(&self, out: &mut [u8]) {
+        // A flat loop over channels so the compiler vectorises it (a
+        // saturating `as u8` does not vectorise; it was 20% of the time).
+        for (o, v) in out.iter_mut().zip(self.c.as_flattened()) {
+            // max/min also map NaN to 0, so the value is always in range.
+            let x = (v + 0.5).max(0.0).min(255.0);
+            // SAFETY: x is finite and within [0, 255], representable in i32.
+            *o = unsafe { x.to_int_unchecked::<i32>() } as u8;
+        }
+    }
+}
+
+/// Rounds a non-negative value half up to a byte (saturating). Casts go
+/// through i32 (one instruction; `f32::round` is a libm call on baseline
+/// x86-64 and float→usize a long sequence, both were hot here).
 #[inline(always)]
-fn blend(dst: &mut [f32; 3], src: &[f32; 3], a: f32) {
-    for k in 0..3 {
-        dst[k] += (src[k] - dst[k]) * a;
+fn round_byte(v: f32) -> u8 {
+    ((v + 0.5) as i32).clamp(0, 255) as u8
+}
+
+/// Floor and ceiling clamped to [0, size] (coordinates are far below
+/// i32::MAX; casts saturate anyway).
+#[inline(always)]
+fn floor_clamped(v: f32, size: usize) -> usize {
+    let t = v as i32;
+    let f = if (t as f32) > v { t - 1 } else { t };
+    f.clamp(0, size as i32) as usize
+}
+
+#[inline(always)]
+fn ceil_clamped(v: f32, size: usize) -> usize {
+    let t = v as i32;
+    let c = if (t as f32) < v { t + 1 } else { t };
+    c.clamp(0, size as i32) as usize
+}
+
+/// Pixel range [lo, hi) whose centres x + 0.5 lie within `h` of `cx`,
+/// clipped to the canvas; an empty range sits at `at`.
+#[inline(always)]
+fn span(cx: f32, h: f32, size: usize, at: usize) -> (usize, usize) {
+    if h < 0.0 {
+        return (at, at);
+    }
+    let lo = ceil_clamped(cx - h - 0.5, size);
+    // floor(v) + 1: the first pixel past the range.
+    let hi = floor_clamped(cx + h + 0.5, size);
+    if lo >= hi { (at, at) } else { (lo, hi) }
+}
+
+impl Disc {
+    /// The atom's own colour and coverage at distance `dist` from its
+    /// centre: disc 3, outline, disc 2, disc 1 composited over nothing.
+    #[inline(always)]
+    fn layers(&self, dist: f32) -> ([f32; 3], f32) {
+        let r = &self.r;
+        let a3 = cov(r[0], dist);
+        let ring = cov(r[0] + 0.5, dist) - cov(r[0] - 0.5, dist);
+        let mut a = a3 + (1.0 - a3) * ring;
+        let mut p = [0.0f32; 3];
+        for k in 0..3 {
+            p[k] = self.c[0][k] * a3;
+            p[k] += (self.grey - p[k]) * ring;
+        }
+        // Near the rim the inner discs are absent, except on small atoms.
+        if dist < r[1] + 0.5 {
+            for (col, al) in [(&self.c[1], cov(r[1], dist)), (&self.c[2], cov(r[2], dist))] {
+                for k in 0..3 {
+                    p[k] += (col[k] - p[k]) * al;
+                }
+                a += (1.0 - a) * al;
+            }
+        }
+        (p, a)
+    }
+
+    /// Blue inside the solid part (alpha 1, no outline): the three gradient
+    /// discs only. Flat bands skip the square root.
+    #[inline(always)]
+    fn inner_blue(&self, dd: f32, bands: &[f32; 4]) -> f32 {
+        let [b3, b2, b1] = [self.c[0][2], self.c[1][2], self.c[2][2]];
+        if dd <= bands[0] {
+            return b1;
+        }
+        if dd >= bands[3] {
+            return b3;
+        }
+        if dd >= bands[1] && dd <= bands[2] {
+            return b2;
+        }
+        let dist = dd.sqrt();
+        let b = b3 + (b2 - b3) * cov(self.r[1], dist);
+        b + (b1 - b) * cov(self.r[2], dist)
     }
 }
 
 /// Draws the scene's sketch (and its simple variant when `simple`).
 pub fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
-    let size = scene.projection.size;
-    let mut full = RgbImage::new(size, size);
-    let mut simple_img = simple.then(|| RgbImage::new(size, size));
-    // Painter's algorithm: farthest first. A stable radix sort keeps input
-    // order among equal depths and is O(n) for million-atom scenes.
-    let mut order: Vec<(f32, u32)> = scene
-        .atoms
-        .iter()
-        .enumerate()
-        .map(|(i, a)| (-geometry::depth(a.pos), i as u32))
-        .collect();
-    radsort::sort_by_key(&mut order, |e| e.0);
-    let s = size as i64;
-    let stride = size as usize * 3;
-    for &(_, i) in &order {
-        let dsc = disc(scene, i as usize, mode);
-        let outer = dsc.r[0] + 1.0;
-        let inner = dsc.r[2] - 0.5;
-        let inner2 = if inner > 0.0 { inner * inner } else { -1.0 };
-        let outer2 = outer * outer;
-        let x0 = ((dsc.cx - outer).floor() as i64).clamp(0, s) as usize;
-        let x1 = ((dsc.cx + outer).ceil() as i64).clamp(0, s) as usize;
-        let y0 = ((dsc.cy - outer).floor() as i64).clamp(0, s) as usize;
-        let y1 = ((dsc.cy + outer).ceil() as i64).clamp(0, s) as usize;
-        let core = dsc.c[2].map(|v| v as u8);
-        let grey = [dsc.grey; 3];
-        for y in y0..y1 {
-            let dy = y as f32 + 0.5 - dsc.cy;
-            let row = &mut full.as_mut()[y * stride..(y + 1) * stride];
-            for x in x0..x1 {
-                let dx = x as f32 + 0.5 - dsc.cx;
-                let dd = dx * dx + dy * dy;
-                if dd >= outer2 {
-                    continue;
-                }
-                let px = &mut row[x * 3..x * 3 + 3];
-                if dd <= inner2 {
-                    px.copy_from_slice(&core);
-                } else {
-                    let dist = dd.sqrt();
-                    let mut acc = [px[0] as f32, px[1] as f32, px[2] as f32];
-                    blend(&mut acc, &dsc.c[0], cov(dsc.r[0], dist));
-                    let ring = cov(dsc.r[0] + 0.5, dist) - cov(dsc.r[0] - 0.5, dist);
-                    blend(&mut acc, &grey, ring);
-                    blend(&mut acc, &dsc.c[1], cov(dsc.r[1], dist));
-                    blend(&mut acc, &dsc.c[2], cov(dsc.r[2], dist));
-                    for k in 0..3 {
-                        px[k] = acc[k].round() as u8;
-                    }
-                }
+    let size = scene.projection.size as usize;
+    // Front to back (nearest first); a stable radix sort keeps input order
+    // among equal depths and is O(n) for million-atom scenes.
+    let mut atoms = project(scene);
+    radsort::sort_by_key(&mut atoms, |a| a.d);
+    // Bin atoms (in depth order) by the bands their discs touch.
+    let bands = size.div_ceil(BAND);
+    let band_range = |a: &Projected| {
+        let outer = a.r_px + 2.0;
+        let y0 = floor_clamped(a.v - outer, size);
+        let y1 = ceil_clamped(a.v + outer, size);
+        (y0 / BAND, y1.div_ceil(BAND))
+    };
+    let mut start = vec![0u32; bands + 1];
+    for a in &atoms {
+        let (b0, b1) = band_range(a);
+        for b in b0..b1 {
+            start[b + 1] += 1;
+        }
+    }
+    for b in 0..bands {
+        start[b + 1] += start[b];
+    }
+    let mut fill = start.clone();
+    let mut binned = vec![0u32; start[bands] as usize];
+    for (i, a) in atoms.iter().enumerate() {
+        let (b0, b1) = band_range(a);
+        for b in b0..b1 {
+            binned[fill[b] as usize] = i as u32;
+            fill[b] += 1;
+        }
+    }
+
+    let mut full_img = RgbImage::new(size as u32, size as u32);
+    let mut simple_img = simple.then(|| RgbImage::new(size as u32, size as u32));
+    // Bands are independent: draw them in parallel, each worker reusing
+    // its canvases.
+    let band_bytes = BAND * size * 3;
+    let full_rows = full_img.as_mut().par_chunks_mut(band_bytes);
+    let simple_rows: Vec<Option<&mut [u8]>> = match simple_img.as_mut() {
+        Some(img) => img.as_mut().chunks_mut(band_bytes).map(Some).collect(),
+        None => (0..bands).map(|_| None).collect(),
+    };
+    full_rows.zip(simple_rows).enumerate().for_each_init(
+        || (Canvas::new(size), simple.then(|| Canvas::new(size))),
+        |(full, simple_canvas), (b, (out, simple_out))| {
+            let (by0, rows) = (b * BAND, (size - b * BAND).min(BAND));
+            full.reset(by0, rows);
+            if let Some(sc) = simple_canvas.as_mut() {
+                sc.reset(by0, rows);
             }
-            if let Some(img) = simple_img.as_mut() {
-                let row = &mut img.as_mut()[y * stride..(y + 1) * stride];
-                for x in x0..x1 {
-                    let dx = x as f32 + 0.5 - dsc.cx;
-                    let a = cov(dsc.r[0], (dx * dx + dy * dy).sqrt());
-                    if a <= 0.0 {
-                        continue;
-                    }
-                    let px = &mut row[x * 3..x * 3 + 3];
-                    let mut acc = [px[0] as f32, px[1] as f32, px[2] as f32];
-                    blend(&mut acc, &dsc.c[0], a);
-                    for k in 0..3 {
-                        px[k] = acc[k].round() as u8;
-                    }
+            for &i in &binned[start[b] as usize..start[b + 1] as usize] {
+                let d = disc(&atoms[i as usize], scene.d_max, mode);
+                draw_disc(&d, full, simple_canvas.as_mut());
+            }
+            full.write_into(out);
+            if let (Some(sc), Some(o)) = (simple_canvas.as_ref(), simple_out) {
+                sc.write_into(o);
+            }
+        },
+    );
+    Sketch {
+        full: full_img,
+        simple: simple_img,
+    }
+}
+
+/// Calls `f(canvas, x)` for the pixels of band row `y` in [lo, hi) that
+/// are not yet opaque, skipping whole opaque tiles.
+#[inline(always)]
+fn for_open(
+    canvas: &mut Canvas,
+    y: usize,
+    lo: usize,
+    hi: usize,
+    mut f: impl FnMut(&mut Canvas, usize),
+) {
+    let ty = y / TILE;
+    let h = (canvas.rows - ty * TILE).min(TILE);
+    let mut x = lo;
+    while x < hi {
+        let tx = x / TILE;
+        let end = ((tx + 1) * TILE).min(hi);
+        let w = (canvas.width - tx * TILE).min(TILE);
+        if (canvas.opaque[ty * canvas.tiles_x + tx] as usize) < w * h {
+            for xx in x..end {
+                if canvas.t[y * canvas.width + xx] != 0.0 {
+                    f(canvas, xx);
                 }
             }
         }
+        x = end;
     }
-    Sketch {
-        full,
-        simple: simple_img,
+}
+
+/// Paints one atom's part within the current band.
+fn draw_disc(d: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
+    let width = full.width;
+    let outer = d.r[0] + 1.0;
+    let band_end = full.y0 + full.rows;
+    let y0 = floor_clamped(d.cy - outer, band_end).max(full.y0);
+    let y1 = ceil_clamped(d.cy + outer, band_end).max(full.y0);
+    let x0 = floor_clamped(d.cx - outer, width);
+    let x1 = ceil_clamped(d.cx + outer, width);
+    let simple_hidden = simple.as_ref().is_none_or(|c| c.hidden(x0, x1, y0, y1));
+    if simple_hidden && full.hidden(x0, x1, y0, y1) {
+        return;
+    }
+    let outer2 = outer * outer;
+    // Inside r3 − 1 the atom is opaque and the outline absent.
+    let solid = d.r[0] - 1.0;
+    let solid2 = if solid > 0.0 { solid * solid } else { -1.0 };
+    let sq = |v: f32| if v > 0.0 { v * v } else { -1.0 };
+    let bands = [
+        sq(d.r[2] - 0.5),
+        (d.r[2] + 0.5).powi(2),
+        sq(d.r[1] - 0.5),
+        (d.r[1] + 0.5).powi(2),
+    ];
+    let [rr, gg, _] = d.c[0];
+    let mid = (d.cx.max(0.0) as usize).min(width);
+    for y in y0..y1 {
+        let dy = y as f32 + 0.5 - d.cy;
+        let dy2 = dy * dy;
+        if dy2 >= outer2 {
+            continue;
+        }
+        let (lo, hi) = span(d.cx, (outer2 - dy2).sqrt(), width, mid);
+        let h_solid = if solid2 > dy2 { (solid2 - dy2).sqrt() } else { -1.0 };
+        let (slo, shi) = span(d.cx, h_solid, width, lo.max(mid).min(hi));
+        // Opaque pixels and whole opaque tiles are skipped before shading.
+        let by = y - full.y0;
+        let todo_aa = |full: &mut Canvas, x: usize| {
+            let dx = x as f32 + 0.5 - d.cx;
+            let (p, a) = d.layers((dx * dx + dy2).sqrt());
+            full.under(x, by, p, a);
+        };
+        let todo_solid = |full: &mut Canvas, x: usize| {
+            let dx = x as f32 + 0.5 - d.cx;
+            full.under(x, by, [rr, gg, d.inner_blue(dx * dx + dy2, &bands)], 1.0);
+        };
+        for_open(full, by, lo, slo, todo_aa);
+        for_open(full, by, shi, hi, todo_aa);
+        for_open(full, by, slo, shi, todo_solid);
+        if let Some(sc) = simple.as_deref_mut() {
+            for_open(sc, by, lo, hi, |sc: &mut Canvas, x: usize| {
+                let dx = x as f32 + 0.5 - d.cx;
+                let a = cov(d.r[0], (dx * dx + dy2).sqrt());
+                sc.under(x, by, d.c[0].map(|v| v * a), a);
+            });
+        }
     }
 }
 

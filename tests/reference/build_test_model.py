@@ -1,0 +1,135 @@
+#!/usr/bin/env python3
+"""Builds the plumbing test model: a small U-Net-like ONNX graph (Conv,
+InstanceNormalization, LeakyRelu, ConvTranspose, Concat, Tanh) with weights
+from a fixed seed, plus its golden output from Python onnxruntime and a
+manifest in the product format. It exercises the Rust generator path; it is
+never a product model and never listed in models/manifest.json.
+
+usage: build_test_model.py --out DIR --golden-input SKETCH.png
+"""
+import argparse
+import hashlib
+import json
+import pathlib
+
+import numpy as np
+import onnx
+import onnxruntime as ort
+from onnx import TensorProto, helper, numpy_helper
+from PIL import Image
+
+SEED = 20221212
+
+
+def build_graph(rng: np.random.Generator) -> onnx.ModelProto:
+    inits = []
+    nodes = []
+
+    def weight(name, shape):
+        fan_in = int(np.prod(shape[1:]))
+        w = rng.normal(0.0, 1.0 / np.sqrt(fan_in), size=shape).astype(np.float32)
+        inits.append(numpy_helper.from_array(w, name))
+        return name
+
+    def bias(name, n):
+        inits.append(numpy_helper.from_array(rng.normal(0, 0.05, n).astype(np.float32), name))
+        return name
+
+    def conv(x, y, cin, cout, transpose=False):
+        shape = (cin, cout, 4, 4) if transpose else (cout, cin, 4, 4)
+        op = "ConvTranspose" if transpose else "Conv"
+        nodes.append(
+            helper.make_node(
+                op, [x, weight(y + "_w", shape), bias(y + "_b", cout)], [y],
+                kernel_shape=[4, 4], strides=[2, 2], pads=[1, 1, 1, 1],
+            )
+        )
+        return y
+
+    def inorm(x, y, c):
+        inits.append(numpy_helper.from_array(np.ones(c, np.float32), y + "_s"))
+        inits.append(numpy_helper.from_array(np.zeros(c, np.float32), y + "_o"))
+        nodes.append(
+            helper.make_node("InstanceNormalization", [x, y + "_s", y + "_o"], [y], epsilon=1e-5)
+        )
+        return y
+
+    def act(x, y, op, **kw):
+        nodes.append(helper.make_node(op, [x], [y], **kw))
+        return y
+
+    e1 = act(conv("sketch", "e1c", 3, 8), "e1", "LeakyRelu", alpha=0.2)
+    e2 = act(inorm(conv(e1, "e2c", 8, 16), "e2n", 16), "e2", "LeakyRelu", alpha=0.2)
+    d1 = act(inorm(conv(e2, "d1c", 16, 8, transpose=True), "d1n", 8), "d1", "Relu")
+    nodes.append(helper.make_node("Concat", [d1, e1], ["skip"], axis=1))
+    out = conv("skip", "d2c", 16, 3, transpose=True)
+    act(out, "render", "Tanh")
+
+    dims = [1, 3, "height", "width"]
+    graph = helper.make_graph(
+        nodes,
+        "prot2prot_test_unet",
+        [helper.make_tensor_value_info("sketch", TensorProto.FLOAT, dims)],
+        [helper.make_tensor_value_info("render", TensorProto.FLOAT, dims)],
+        inits,
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
+    model.ir_version = 8
+    onnx.checker.check_model(model)
+    return model
+
+
+def to_tensor(png: pathlib.Path) -> np.ndarray:
+    img = np.asarray(Image.open(png).convert("RGB"), dtype=np.float32)
+    return (img / np.float32(127.5) - np.float32(1.0)).transpose(2, 0, 1)[None].copy()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=pathlib.Path, required=True)
+    ap.add_argument("--golden-input", type=pathlib.Path, required=True)
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    model_path = args.out / "test-unet.onnx"
+    onnx.save(build_graph(np.random.default_rng(SEED)), model_path)
+
+    golden_in = args.out / "test-unet.golden-in.png"
+    Image.open(args.golden_input).convert("RGB").save(golden_in)
+    session = ort.InferenceSession(str(model_path), providers=["CPUExecutionProvider"])
+    golden = session.run(["render"], {"sketch": to_tensor(golden_in)})[0]
+    np.save(args.out / "test-unet.golden-out.npy", golden.astype(np.float32))
+
+    size = Image.open(golden_in).size[0]
+    manifest = {
+        "format": "prot2prot-models",
+        "version": 1,
+        "models": [
+            {
+                "id": "test-unet",
+                "style": "test",
+                "display_name": "Test U-Net (plumbing only)",
+                "description": "Random fixed-seed weights; exercises the ONNX path, not a look.",
+                "sizes": [64, 128, 256, 512, 1024],
+                "file": model_path.name,
+                "sha256": hashlib.sha256(model_path.read_bytes()).hexdigest(),
+                "input": "sketch",
+                "output": "render",
+                "sketch_version": "p2p-precise-1",
+                "golden": {
+                    "input": golden_in.name,
+                    "output": "test-unet.golden-out.npy",
+                    "tolerance": 1e-4,
+                },
+                "provenance": {"built_by": "tests/reference/build_test_model.py", "seed": SEED,
+                               "golden_size": size},
+                "quality": {},
+            }
+        ],
+    }
+    (args.out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+    print(f"wrote {model_path} and manifest ({model_path.stat().st_size} bytes)")
+
+
+if __name__ == "__main__":
+    main()
