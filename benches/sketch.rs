@@ -13,8 +13,12 @@ use prot2prot::viewport::Viewport;
 const EXAMPLE: &str = "../shared/structures/examples/5iy4.pdb";
 
 fn example() -> Structure {
-    Structure::from_path(EXAMPLE.as_ref(), &Filters::default(), &LoadLimits::default())
-        .expect("the example structure loads")
+    Structure::from_path(
+        EXAMPLE.as_ref(),
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .expect("the example structure loads")
 }
 
 /// `n` copies of the frame on a cubic grid, spaced by its extent.
@@ -33,7 +37,8 @@ fn tiled(frame: &Frame, n: usize) -> Structure {
                     break 'outer;
                 }
                 let off = Vec3::new(i as f32, j as f32, k as f32) * step;
-                out.positions.extend(frame.positions.iter().map(|p| *p + off));
+                out.positions
+                    .extend(frame.positions.iter().map(|p| *p + off));
                 out.elements.extend_from_slice(&frame.elements);
             }
         }

@@ -196,9 +196,15 @@ mod tests {
     fn blur_is_normalised_and_smooths_edges() {
         // Constant field stays constant, including at reflected borders.
         let flat = vec![0.25f32; 32 * 32];
-        assert!(blur(&flat, 32, 32, 3).iter().all(|v| (v - 0.25).abs() < 1e-6));
+        assert!(
+            blur(&flat, 32, 32, 3)
+                .iter()
+                .all(|v| (v - 0.25).abs() < 1e-6)
+        );
         // A step becomes a monotone ramp centred on the edge.
-        let step: Vec<f32> = (0..64 * 4).map(|i| if i % 64 < 32 { 1.0 } else { 0.0 }).collect();
+        let step: Vec<f32> = (0..64 * 4)
+            .map(|i| if i % 64 < 32 { 1.0 } else { 0.0 })
+            .collect();
         let b = blur(&step, 64, 4, 8);
         let row = &b[64..128];
         assert!(row.windows(2).all(|p| p[0] >= p[1] - 1e-6));

@@ -1,8 +1,8 @@
 //! PNG encoding (the `image` crate's encoder).
 
+use image::ImageEncoder;
 use image::RgbImage;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-use image::ImageEncoder;
 
 use crate::error::Error;
 
@@ -12,7 +12,12 @@ use crate::error::Error;
 pub fn png(img: &RgbImage) -> Result<Vec<u8>, Error> {
     let mut out = Vec::with_capacity(img.as_raw().len() / 2);
     PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive)
-        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgb8)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
         .map_err(|e| Error::Encode(e.to_string()))?;
     Ok(out)
 }

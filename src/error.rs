@@ -7,9 +7,15 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum StructureError {
     #[error("{source_name}: cannot read: {message}")]
-    Io { source_name: String, message: String },
+    Io {
+        source_name: String,
+        message: String,
+    },
     #[error("{source_name}: corrupt or truncated gzip data: {message}")]
-    Compression { source_name: String, message: String },
+    Compression {
+        source_name: String,
+        message: String,
+    },
     #[error("{source_name}: larger than the limit of {limit_bytes} bytes after decompression")]
     TooLarge {
         source_name: String,
@@ -18,7 +24,10 @@ pub enum StructureError {
     #[error("{source_name}: not a PDB or mmCIF structure: {detail}")]
     NotAStructure { source_name: String, detail: String },
     #[error("{source_name}: {message}")]
-    Parse { source_name: String, message: String },
+    Parse {
+        source_name: String,
+        message: String,
+    },
     #[error("{source_name}: no atoms to draw: {detail}")]
     NoAtoms { source_name: String, detail: String },
     #[error(
@@ -52,7 +61,10 @@ pub enum ViewportError {
     #[error("viewport is not valid JSON: {0}")]
     Json(String),
     #[error("viewport field `{field}`: {message}")]
-    Invalid { field: &'static str, message: String },
+    Invalid {
+        field: &'static str,
+        message: String,
+    },
     #[error(
         "viewport rotation is not a proper rotation: max |RᵀR − I| = {orthogonality:.2e}, det = {det:.6} (need ≤ {tolerance:.0e} and det = +1 ± {tolerance:.0e})"
     )]
@@ -85,7 +97,9 @@ pub enum ModelError {
         size: u32,
         available: String,
     },
-    #[error("model {id}: file {path} has sha256 {actual}, manifest says {expected}; refusing to load")]
+    #[error(
+        "model {id}: file {path} has sha256 {actual}, manifest says {expected}; refusing to load"
+    )]
     Checksum {
         id: String,
         path: String,

@@ -69,22 +69,14 @@ pub fn environment(explicit_lib: Option<&Path>) -> Result<&'static Environment, 
             .build()
             .map_err(|e| e.to_string())
     });
-    result
-        .as_ref()
-        .map_err(|e| ModelError::Runtime(e.clone()))
+    result.as_ref().map_err(|e| ModelError::Runtime(e.clone()))
 }
 
 /// Session settings.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct SessionOptions {
     /// Threads for one inference; 0 lets ONNX Runtime use all cores.
     pub intra_threads: usize,
-}
-
-impl Default for SessionOptions {
-    fn default() -> Self {
-        SessionOptions { intra_threads: 0 }
-    }
 }
 
 /// One ONNX session, created once and reused. `Session::run` needs
@@ -109,7 +101,9 @@ impl Generator {
             .with_optimization_level(GraphOptimizationLevel::All)
             .map_err(map)?;
         if opts.intra_threads > 0 {
-            builder = builder.with_intra_threads(opts.intra_threads).map_err(map)?;
+            builder = builder
+                .with_intra_threads(opts.intra_threads)
+                .map_err(map)?;
         }
         let session = builder
             .commit_from_file(path)
@@ -121,8 +115,16 @@ impl Generator {
             return Err(ModelError::Runtime(format!(
                 "{}: expected input {input:?} and output {output:?}, the graph has inputs {:?} and outputs {:?}",
                 path.display(),
-                session.inputs().iter().map(|o| o.name()).collect::<Vec<_>>(),
-                session.outputs().iter().map(|o| o.name()).collect::<Vec<_>>()
+                session
+                    .inputs()
+                    .iter()
+                    .map(|o| o.name())
+                    .collect::<Vec<_>>(),
+                session
+                    .outputs()
+                    .iter()
+                    .map(|o| o.name())
+                    .collect::<Vec<_>>()
             )));
         }
         Ok(Generator {

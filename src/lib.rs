@@ -6,6 +6,10 @@
 //! [`generator`] (ONNX Runtime; models in [`models`]) → [`colorize`] →
 //! [`encode`]. [`pipeline`] strings them together for every caller.
 
+// Per-channel loops (`for k in 0..3`) read clearer than zipped iterators
+// in the pixel code.
+#![allow(clippy::needless_range_loop)]
+
 pub mod colorize;
 pub mod encode;
 pub mod error;

@@ -172,10 +172,14 @@ impl Registry {
                 dir: self.dir.display().to_string(),
             });
         }
-        let of_style: Vec<&LoadedModel> =
-            self.models.iter().filter(|m| m.entry.style == style).collect();
+        let of_style: Vec<&LoadedModel> = self
+            .models
+            .iter()
+            .filter(|m| m.entry.style == style)
+            .collect();
         if of_style.is_empty() {
-            let mut styles: Vec<&str> = self.models.iter().map(|m| m.entry.style.as_str()).collect();
+            let mut styles: Vec<&str> =
+                self.models.iter().map(|m| m.entry.style.as_str()).collect();
             styles.dedup();
             return Err(ModelError::UnknownStyle {
                 style: style.to_string(),
@@ -187,8 +191,10 @@ impl Registry {
             .find(|m| m.entry.sizes.contains(&size))
             .copied()
             .ok_or_else(|| {
-                let mut sizes: Vec<u32> =
-                    of_style.iter().flat_map(|m| m.entry.sizes.clone()).collect();
+                let mut sizes: Vec<u32> = of_style
+                    .iter()
+                    .flat_map(|m| m.entry.sizes.clone())
+                    .collect();
                 sizes.sort_unstable();
                 ModelError::UnsupportedSize {
                     style: style.to_string(),
@@ -234,14 +240,15 @@ fn load_one(
             actual,
         });
     }
-    let sketch_mode =
-        SketchMode::from_version(&entry.sketch_version).ok_or_else(|| ModelError::SketchVersion {
+    let sketch_mode = SketchMode::from_version(&entry.sketch_version).ok_or_else(|| {
+        ModelError::SketchVersion {
             id: entry.id.clone(),
             model: entry.sketch_version.clone(),
             ours: [SketchMode::Precise, SketchMode::Compat]
                 .map(SketchMode::version)
                 .join(" or "),
-        })?;
+        }
+    })?;
     let generator = Generator::load(env, &path, &entry.input, &entry.output, opts)?;
     let reference = reference_check(dir, &entry, &generator)?;
     if !reference.passed {
@@ -289,7 +296,10 @@ pub fn reference_check(
         .iter()
         .zip(expected.iter())
         .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, |m, d| if d.is_nan() { f32::INFINITY } else { m.max(d) });
+        .fold(
+            0.0f32,
+            |m, d| if d.is_nan() { f32::INFINITY } else { m.max(d) },
+        );
     Ok(ReferenceCheck {
         max_abs_diff,
         tolerance: entry.golden.tolerance,

@@ -249,7 +249,8 @@ impl Canvas {
         // A flat loop over channels so the compiler vectorises it (a
         // saturating `as u8` does not vectorise; it was 20% of the time).
         for (o, v) in out.iter_mut().zip(self.c.as_flattened()) {
-            // max/min also map NaN to 0, so the value is always in range.
+            // max/min (not clamp) also map NaN to 0: always in range.
+            #[allow(clippy::manual_clamp)]
             let x = (v + 0.5).max(0.0).min(255.0);
             // SAFETY: x is finite and within [0, 255], representable in i32.
             *o = unsafe { x.to_int_unchecked::<i32>() } as u8;
@@ -470,7 +471,11 @@ fn draw_disc(d: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
             continue;
         }
         let (lo, hi) = span(d.cx, (outer2 - dy2).sqrt(), width, mid);
-        let h_solid = if solid2 > dy2 { (solid2 - dy2).sqrt() } else { -1.0 };
+        let h_solid = if solid2 > dy2 {
+            (solid2 - dy2).sqrt()
+        } else {
+            -1.0
+        };
         let (slo, shi) = span(d.cx, h_solid, width, lo.max(mid).min(hi));
         // Opaque pixels and whole opaque tiles are skipped before shading.
         let by = y - full.y0;
@@ -633,7 +638,10 @@ mod tests {
         assert_eq!(px(&img, 100, 128)[..2], [255, 0]);
         // Pixel centre 105.5 is 5.5 px out: on the outline ring of radius 5.
         let ring = px(&img, 105, 128);
-        assert!(ring[0] == ring[1] && ring[1] == ring[2] && ring[0] > 100, "{ring:?}");
+        assert!(
+            ring[0] == ring[1] && ring[1] == ring[2] && ring[0] > 100,
+            "{ring:?}"
+        );
         // Precise mode keeps the sub-pixel centre instead.
         let precise = draw(&s, SketchMode::Precise, false).full;
         assert_ne!(px(&precise, 95, 128), px(&precise, 106, 128));
@@ -644,7 +652,10 @@ mod tests {
         assert_eq!(element_code(ElementClass::of("SE")), (128, 0));
         assert_eq!(element_code(ElementClass::of("ZN")), (64, 64));
         assert_eq!(element_code(ElementClass::of("XX")), (255, 255));
-        assert_eq!(SketchMode::from_version("p2p-precise-1"), Some(SketchMode::Precise));
+        assert_eq!(
+            SketchMode::from_version("p2p-precise-1"),
+            Some(SketchMode::Precise)
+        );
         assert_eq!(SketchMode::from_version("nope"), None);
     }
 }

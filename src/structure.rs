@@ -191,7 +191,7 @@ impl Structure {
         })?;
         let mut report = LoadReport::default();
         let text = match format {
-            Format::Pdb => sanitize_pdb(&text, &mut report.elements_guessed),
+            Format::Pdb => sanitize_pdb(&text, source, &mut report.elements_guessed)?,
             Format::Mmcif => text,
         };
         let pdb = parse_with_pdbtbx(&text, format, source)?;
@@ -286,8 +286,20 @@ fn describe_first_line(text: &str) -> String {
 fn is_water(res: &str) -> bool {
     matches!(
         res,
-        "HOH" | "WAT" | "H2O" | "DOD" | "D2O" | "TIP" | "TIP3" | "TIP4" | "TIP5" | "T3P" | "T4P"
-            | "SPC" | "SOL" | "SWM4"
+        "HOH"
+            | "WAT"
+            | "H2O"
+            | "DOD"
+            | "D2O"
+            | "TIP"
+            | "TIP3"
+            | "TIP4"
+            | "TIP5"
+            | "T3P"
+            | "T4P"
+            | "SPC"
+            | "SOL"
+            | "SWM4"
     )
 }
 
@@ -296,11 +308,59 @@ fn is_water(res: &str) -> bool {
 fn is_standard_polymer(res: &str) -> bool {
     matches!(
         res,
-        "ALA" | "ARG" | "ASN" | "ASP" | "CYS" | "GLN" | "GLU" | "GLY" | "HIS" | "ILE" | "LEU"
-            | "LYS" | "MET" | "PHE" | "PRO" | "SER" | "THR" | "TRP" | "TYR" | "VAL" | "SEC"
-            | "PYL" | "HSD" | "HSE" | "HSP" | "HID" | "HIE" | "HIP" | "CYX" | "CYM" | "ASH"
-            | "GLH" | "LYN" | "NME" | "ACE" | "DA" | "DC" | "DG" | "DT" | "DU" | "A" | "C"
-            | "G" | "U" | "T" | "ADE" | "CYT" | "GUA" | "URA" | "THY" | "RA" | "RC" | "RG"
+        "ALA"
+            | "ARG"
+            | "ASN"
+            | "ASP"
+            | "CYS"
+            | "GLN"
+            | "GLU"
+            | "GLY"
+            | "HIS"
+            | "ILE"
+            | "LEU"
+            | "LYS"
+            | "MET"
+            | "PHE"
+            | "PRO"
+            | "SER"
+            | "THR"
+            | "TRP"
+            | "TYR"
+            | "VAL"
+            | "SEC"
+            | "PYL"
+            | "HSD"
+            | "HSE"
+            | "HSP"
+            | "HID"
+            | "HIE"
+            | "HIP"
+            | "CYX"
+            | "CYM"
+            | "ASH"
+            | "GLH"
+            | "LYN"
+            | "NME"
+            | "ACE"
+            | "DA"
+            | "DC"
+            | "DG"
+            | "DT"
+            | "DU"
+            | "A"
+            | "C"
+            | "G"
+            | "U"
+            | "T"
+            | "ADE"
+            | "CYT"
+            | "GUA"
+            | "URA"
+            | "THY"
+            | "RA"
+            | "RC"
+            | "RG"
             | "RU"
     )
 }
@@ -324,9 +384,39 @@ fn ion_element(res: &str) -> Option<&'static str> {
 fn is_two_letter_element(s: &str) -> bool {
     matches!(
         s,
-        "FE" | "ZN" | "MG" | "MN" | "CL" | "BR" | "NA" | "CA" | "CU" | "CO" | "NI" | "SE" | "AU"
-            | "AG" | "LI" | "AL" | "AS" | "MO" | "RH" | "PB" | "BI" | "CD" | "HG" | "PT" | "CS"
-            | "SR" | "BA" | "RB" | "GA" | "SI" | "XE" | "KR" | "YB" | "GD"
+        "FE" | "ZN"
+            | "MG"
+            | "MN"
+            | "CL"
+            | "BR"
+            | "NA"
+            | "CA"
+            | "CU"
+            | "CO"
+            | "NI"
+            | "SE"
+            | "AU"
+            | "AG"
+            | "LI"
+            | "AL"
+            | "AS"
+            | "MO"
+            | "RH"
+            | "PB"
+            | "BI"
+            | "CD"
+            | "HG"
+            | "PT"
+            | "CS"
+            | "SR"
+            | "BA"
+            | "RB"
+            | "GA"
+            | "SI"
+            | "XE"
+            | "KR"
+            | "YB"
+            | "GD"
     )
 }
 
@@ -375,10 +465,10 @@ pub fn infer_element(name_field: &str, res_name: &str) -> Option<Element> {
 ///   renumbered (serials are not used for drawing);
 /// - a missing element (columns 77–78) is inferred from the atom name (so
 ///   pdbtbx does not read an alpha carbon "CA" as calcium) and counted.
-fn sanitize_pdb(text: &str, guessed: &mut usize) -> String {
+fn sanitize_pdb(text: &str, source: &str, guessed: &mut usize) -> Result<String, StructureError> {
     let mut out = String::with_capacity(text.len() + text.len() / 8);
     let mut serial = 0usize;
-    for line in text.lines() {
+    for (n, line) in text.lines().enumerate() {
         let is_atom = line.starts_with("ATOM") || line.starts_with("HETATM");
         if !is_atom {
             if ["MODEL", "ENDMDL", "TER", "END"]
@@ -390,11 +480,34 @@ fn sanitize_pdb(text: &str, guessed: &mut usize) -> String {
             out.push('\n');
             continue;
         }
-        if !line.is_ascii() || line.len() < 54 {
-            // Leave it to pdbtbx to report the exact problem on this line.
-            out.push_str(line);
-            out.push('\n');
-            continue;
+        let bad = |message: String| StructureError::Parse {
+            source_name: source.to_string(),
+            message: format!(
+                "line {}: {message}: {:?}",
+                n + 1,
+                line.chars().take(80).collect::<String>()
+            ),
+        };
+        if !line.is_ascii() {
+            return Err(bad("non-ASCII characters in a coordinate record".into()));
+        }
+        if line.len() < 54 {
+            return Err(bad(format!(
+                "{} record is truncated ({} characters; coordinates end at column 54)",
+                &line[..line.len().min(6)].trim(),
+                line.len()
+            )));
+        }
+        for (axis, cols) in [("x", 30..38), ("y", 38..46), ("z", 46..54)] {
+            match line[cols].trim().parse::<f64>() {
+                Ok(v) if v.is_finite() => {}
+                _ => {
+                    return Err(bad(format!(
+                        "{axis} coordinate {:?} is not a finite number",
+                        line[30..54].split_whitespace().collect::<Vec<_>>()
+                    )));
+                }
+            }
         }
         let mut rec = format!("{line:<80}");
         match rec[6..11].trim().parse::<usize>() {
@@ -419,7 +532,7 @@ fn sanitize_pdb(text: &str, guessed: &mut usize) -> String {
         out.push_str(rec.trim_end());
         out.push('\n');
     }
-    out
+    Ok(out)
 }
 
 fn parse_with_pdbtbx(
@@ -433,8 +546,9 @@ fn parse_with_pdbtbx(
             Format::Pdb => pdbtbx::Format::Pdb,
             Format::Mmcif => pdbtbx::Format::Mmcif,
         });
-    // pdbtbx panics on a few malformed identifiers; a panic must never
-    // reach the user, so it becomes a parse error.
+    // pdbtbx panics on a few malformed inputs; a panic must never reach the
+    // user, so it becomes a parse error (and is kept off stderr).
+    quiet_parser_panics();
     let result = catch_unwind(AssertUnwindSafe(|| {
         opts.read_raw(std::io::BufReader::new(text.as_bytes()))
     }))
@@ -456,14 +570,36 @@ fn parse_with_pdbtbx(
                 .iter()
                 .find(|e| e.fails(pdbtbx::StrictnessLevel::Loose))
                 .or(errors.first());
+            if first.is_some_and(|e| e.short_description() == "No Atoms") {
+                return Err(StructureError::NoAtoms {
+                    source_name: source.to_string(),
+                    detail: "the file has no ATOM/HETATM records".into(),
+                });
+            }
             Err(StructureError::Parse {
                 source_name: source.to_string(),
                 message: first
-                    .map(|e| format_pdbtbx_error(e))
+                    .map(format_pdbtbx_error)
                     .unwrap_or_else(|| "unreadable structure".into()),
             })
         }
     }
+}
+
+/// Installs (once) a panic hook that stays silent for panics raised inside
+/// pdbtbx, which `parse_with_pdbtbx` always catches and reports as typed
+/// errors; every other panic goes to the previous hook unchanged.
+fn quiet_parser_panics() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let in_parser = info.location().is_some_and(|l| l.file().contains("pdbtbx"));
+            if !in_parser {
+                previous(info);
+            }
+        }));
+    });
 }
 
 fn format_pdbtbx_error(e: &pdbtbx::PDBError) -> String {
@@ -472,7 +608,13 @@ fn format_pdbtbx_error(e: &pdbtbx::PDBError) -> String {
     // pdbtbx draws a box around the offending line; keep just the text.
     let context: String = context
         .chars()
-        .map(|c| if "╷╵│─·^".contains(c) { ' ' } else { c })
+        .map(|c| {
+            if "╷╵│─·^".contains(c) {
+                ' '
+            } else {
+                c
+            }
+        })
         .collect();
     let context = context.split_whitespace().collect::<Vec<_>>().join(" ");
     if context.starts_with(|c: char| c.is_ascii_digit()) {

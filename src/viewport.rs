@@ -96,7 +96,11 @@ fn rows_to_mat3(r: [[f32; 3]; 3]) -> Mat3 {
 
 fn mat3_to_rows(m: Mat3) -> [[f32; 3]; 3] {
     let t = m.transpose();
-    [t.x_axis.to_array(), t.y_axis.to_array(), t.z_axis.to_array()]
+    [
+        t.x_axis.to_array(),
+        t.y_axis.to_array(),
+        t.z_axis.to_array(),
+    ]
 }
 
 fn finite(field: &'static str, v: f32) -> Result<f32, ViewportError> {
@@ -132,10 +136,7 @@ impl Viewport {
                 }
                 let m = rows_to_mat3(rows);
                 let d = m.transpose() * m - Mat3::IDENTITY;
-                let orthogonality = d
-                    .to_cols_array()
-                    .iter()
-                    .fold(0.0f32, |a, v| a.max(v.abs()));
+                let orthogonality = d.to_cols_array().iter().fold(0.0f32, |a, v| a.max(v.abs()));
                 let det = m.determinant();
                 if orthogonality > ROTATION_TOLERANCE || (det - 1.0).abs() > ROTATION_TOLERANCE {
                     return Err(ViewportError::NotARotation {
@@ -238,10 +239,8 @@ mod tests {
 
     #[test]
     fn parses_web_app_string_verbatim() {
-        let v = Viewport::parse(
-            r#"{"dist": 150, "rotation": [[0,-1,0],[1,0,0],[0,0,1]]}"#,
-        )
-        .unwrap();
+        let v =
+            Viewport::parse(r#"{"dist": 150, "rotation": [[0,-1,0],[1,0,0],[0,0,1]]}"#).unwrap();
         assert_eq!(v.dist, 150.0);
         // Row-major input: R · x̂ = first column = (0, 1, 0).
         assert!((v.rotation * Vec3::X - Vec3::Y).length() < 1e-6);

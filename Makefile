@@ -1,0 +1,55 @@
+# Prot2Prot: the two commands on a fresh machine are `make run` (main job)
+# and `make test` (everything CI checks). Other targets are steps of those.
+
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+ORT_LIB := $(VENV)/lib/python3.11/site-packages/onnxruntime/capi/libonnxruntime.so.1.31.1
+BIN := target/release/prot2prot
+EXAMPLE := ../shared/structures/examples/5iy4.pdb
+TEST_MODEL := target/test-model
+
+export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
+
+.PHONY: setup build run test test-model lint bench clean
+
+# Python environment: the ONNX Runtime shared library (PyPI wheel) that the
+# Rust crate loads at run time, and the reference-check tooling.
+$(VENV)/.installed: requirements-ref.txt
+	$(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install --quiet --upgrade pip setuptools
+	$(VPY) -m pip install --quiet -r requirements-ref.txt
+	test -f $(ORT_LIB)
+	touch $@
+
+setup: $(VENV)/.installed
+
+build: setup
+	cargo build --release --locked
+
+# Main job: render the example structure with the bundled models.
+run: build
+	$(BIN) render $(EXAMPLE) --viewport '{"fit": true}' --size 512 --out 5iy4.png
+
+# The plumbing test model (never a product model): fixed-seed U-Net-like
+# ONNX graph, golden input sketched by the CLI, golden output from Python.
+test-model: build
+	mkdir -p $(TEST_MODEL)
+	$(BIN) sketch $(EXAMPLE) --size 128 --viewport '{"fit": true, "euler": {"x": 20, "y": -30}}' \
+		--out $(TEST_MODEL)/golden-source.png
+	$(VPY) tests/reference/build_test_model.py --out $(TEST_MODEL) --golden-input $(TEST_MODEL)/golden-source.png
+
+lint:
+	cargo fmt --all -- --check
+	cargo clippy --locked --all-targets -- -D warnings
+
+test: setup lint test-model
+	cargo test --locked --release
+	$(BIN) verify --models $(TEST_MODEL)
+
+bench: setup
+	cargo bench --locked --bench sketch
+
+clean:
+	cargo clean
+	rm -rf $(VENV)

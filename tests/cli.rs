@@ -1,0 +1,255 @@
+//! The `prot2prot` binary end to end: render through ONNX Runtime with the
+//! test model, sketch with scene JSON, verify and model refusal, errors.
+
+mod common;
+
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(common::bin())
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn renders_the_example_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.png");
+    let sketch = dir.path().join("s.png");
+    let models = common::test_models();
+    let o = run(&[
+        "render",
+        common::structure("examples/5iy4.pdb").to_str().unwrap(),
+        "--models",
+        models.to_str().unwrap(),
+        "--style",
+        "test",
+        "--size",
+        "256",
+        "--viewport",
+        r#"{"fit": true, "euler": {"x": 30}}"#,
+        "--color",
+        "#33aa55",
+        "--out",
+        out.to_str().unwrap(),
+        "--sketch-out",
+        sketch.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (256, 256));
+    assert_eq!(
+        image::open(&sketch).unwrap().to_rgb8().dimensions(),
+        (256, 256)
+    );
+    // The effective viewport on stdout can be pasted back.
+    let vp = String::from_utf8_lossy(&o.stdout).into_owned();
+    let v = prot2prot::viewport::Viewport::parse(vp.trim()).unwrap();
+    assert!(!v.fit && v.dist > 100.0, "{vp}");
+    assert!(stderr(&o).contains("model test-unet"));
+}
+
+#[test]
+fn sketch_writes_scene_json_matching_the_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, simple, scene) = (
+        dir.path().join("s.png"),
+        dir.path().join("simple.png"),
+        dir.path().join("scene.json"),
+    );
+    let vp = dir.path().join("vp.json");
+    std::fs::write(
+        &vp,
+        r#"{"dist": 120, "rotation": [[0,0,1],[0,1,0],[-1,0,0]], "pan": {"x": 5, "y": 0}}"#,
+    )
+    .unwrap();
+    let o = run(&[
+        "sketch",
+        common::structure("train/1a28.pdb.gz").to_str().unwrap(),
+        "--size",
+        "128",
+        "--viewport",
+        &format!("@{}", vp.display()),
+        "--out",
+        png.to_str().unwrap(),
+        "--simple-out",
+        simple.to_str().unwrap(),
+        "--scene-out",
+        scene.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&scene).unwrap()).unwrap();
+    assert_eq!(j["format"], "prot2prot-scene");
+    assert_eq!(j["image_size"], 128);
+    assert_eq!(j["focal_px"], 1418.5 * 128.0 / 1024.0);
+    assert_eq!(j["sketch_version"], "p2p-precise-1");
+    let n = j["atoms_drawn"].as_u64().unwrap() as usize;
+    assert_eq!(j["atoms"]["x"].as_array().unwrap().len(), n);
+    assert_eq!(j["atoms"]["element"].as_array().unwrap().len(), n);
+    assert_eq!(j["viewport"]["pan"]["x"], 5.0);
+    // Every listed atom centre projects inside its drawn disc's canvas range,
+    // and the sketch is non-black where the first atom is.
+    let img = image::open(&png).unwrap().to_rgb8();
+    let f = j["focal_px"].as_f64().unwrap();
+    let (x, y, z) = (
+        j["atoms"]["x"][0].as_f64().unwrap(),
+        j["atoms"]["y"][0].as_f64().unwrap(),
+        j["atoms"]["z"][0].as_f64().unwrap(),
+    );
+    let (u, v) = (x / z * f + 64.0, y / z * f + 64.0);
+    if (0.0..128.0).contains(&u) && (0.0..128.0).contains(&v) {
+        assert_ne!(img.get_pixel(u as u32, v as u32).0, [0, 0, 0]);
+    }
+    assert!(image::open(&simple).is_ok());
+}
+
+#[test]
+fn verify_passes_and_refuses_tampered_models() {
+    let models = common::test_models();
+    let o = run(&["verify", "--models", models.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("PASS test-unet") && stdout.contains("max|Δ|"),
+        "{stdout}"
+    );
+
+    // A changed model file: checksum refusal.
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&models, dir.path());
+    let onnx = dir.path().join("test-unet.onnx");
+    let mut bytes = std::fs::read(&onnx).unwrap();
+    let n = bytes.len();
+    bytes[n - 10] ^= 0x55;
+    std::fs::write(&onnx, bytes).unwrap();
+    let o = run(&["verify", "--models", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(4));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("sha256"),
+        "{:?}",
+        o
+    );
+
+    // A sketch version this build does not draw.
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&models, dir.path());
+    let m = dir.path().join("manifest.json");
+    let text = std::fs::read_to_string(&m)
+        .unwrap()
+        .replace("p2p-precise-1", "p2p-precise-0");
+    std::fs::write(&m, text).unwrap();
+    let o = run(&["verify", "--models", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(4));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("sketch version"),
+        "{:?}",
+        o
+    );
+
+    // A golden output that the session does not reproduce.
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&models, dir.path());
+    let golden = dir.path().join("test-unet.golden-out.npy");
+    let mut g: ndarray::Array4<f32> = ndarray_npy::read_npy(&golden).unwrap();
+    g[[0, 1, 5, 5]] += 1e-3;
+    ndarray_npy::write_npy(&golden, &g).unwrap();
+    let o = run(&["verify", "--models", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(4));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("reference check failed") && stdout.contains("1.0"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn clear_errors_and_exit_codes() {
+    let example = common::structure("examples/5iy4.pdb");
+    let ex = example.to_str().unwrap();
+    // The product manifest may be empty until models are trained; then
+    // render says so. With models, an unknown style is refused by name.
+    let o = run(&[
+        "render",
+        ex,
+        "--style",
+        "no_such_style",
+        "--out",
+        "/tmp/never.png",
+    ]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("no product model") || e.contains("unknown style"),
+        "{e}"
+    );
+    let models = common::test_models();
+    let o = run(&[
+        "render",
+        ex,
+        "--models",
+        models.to_str().unwrap(),
+        "--style",
+        "test",
+        "--size",
+        "100",
+        "--out",
+        "/tmp/never.png",
+    ]);
+    assert_eq!(o.status.code(), Some(4));
+    assert!(stderr(&o).contains("available sizes"), "{}", stderr(&o));
+    // Bad viewport: measured deviation in the message, exit code 3.
+    let o = run(&[
+        "sketch",
+        ex,
+        "--viewport",
+        r#"{"rotation":[[2,0,0],[0,1,0],[0,0,1]]}"#,
+        "--out",
+        "/tmp/never.png",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("RᵀR"), "{}", stderr(&o));
+    // Unreadable structure.
+    let o = run(&["sketch", "Cargo.toml", "--out", "/tmp/never.png"]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("not a PDB or mmCIF"), "{}", stderr(&o));
+    // Bad colour.
+    let o = run(&[
+        "render",
+        ex,
+        "--models",
+        models.to_str().unwrap(),
+        "--style",
+        "test",
+        "--color",
+        "red",
+        "--out",
+        "/tmp/never.png",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("hex colour"), "{}", stderr(&o));
+    // Frame out of range.
+    let o = run(&["sketch", ex, "--frame", "3", "--out", "/tmp/never.png"]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("frame 3"), "{}", stderr(&o));
+    // Usage errors are clap's exit code 2.
+    assert_eq!(run(&["render"]).status.code(), Some(2));
+    assert!(!std::path::Path::new("/tmp/never.png").exists());
+}
+
+#[test]
+fn models_lists_the_manifest() {
+    let models = common::test_models();
+    let o = run(&["models", "--models", models.to_str().unwrap()]);
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        s.contains("test-unet") && s.contains("p2p-precise-1"),
+        "{s}"
+    );
+}

@@ -1,0 +1,46 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `../shared/structures/<rel>` beside the repository.
+pub fn structure(rel: &str) -> PathBuf {
+    root().join("../shared/structures").join(rel)
+}
+
+/// The plumbing test model built by `make test-model`
+/// (tests/reference/build_test_model.py).
+pub fn test_models() -> PathBuf {
+    let dir = std::env::var_os("PROT2PROT_TEST_MODELS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target/test-model"));
+    assert!(
+        dir.join("manifest.json").is_file(),
+        "test model missing in {}: run `make test-model` (the README's test command does)",
+        dir.display()
+    );
+    dir
+}
+
+pub fn python() -> PathBuf {
+    std::env::var_os("PROT2PROT_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join(".venv/bin/python"))
+}
+
+pub fn bin() -> &'static Path {
+    Path::new(env!("CARGO_BIN_EXE_prot2prot"))
+}
+
+/// Copies a model directory so a test can tamper with it.
+pub fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}

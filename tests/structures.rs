@@ -1,0 +1,289 @@
+//! Structure input against every real file in ../shared/structures and
+//! against deliberately broken inputs: each either loads or fails with a
+//! typed error that names the file and says what is wrong. Never a panic.
+
+mod common;
+
+use prot2prot::error::StructureError;
+use prot2prot::structure::{Filters, LoadLimits, Structure};
+
+fn load(rel: &str, filters: &Filters) -> Result<Structure, StructureError> {
+    Structure::from_path(&common::structure(rel), filters, &LoadLimits::default())
+}
+
+fn bytes(data: &[u8], name: &str) -> Result<Structure, StructureError> {
+    Structure::from_bytes(data, name, &Filters::default(), &LoadLimits::default())
+}
+
+#[test]
+fn every_shared_structure_loads_or_fails_clearly() {
+    let dir = common::structure("");
+    let mut files: Vec<_> = ["examples", "train", "frames", "edge"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(dir.join(d)).unwrap())
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(
+        files.len() > 80,
+        "expected the shared structures, found {}",
+        files.len()
+    );
+    let mut failures = Vec::new();
+    for f in &files {
+        let name = f.display().to_string();
+        let all = Filters {
+            waters: true,
+            ..Filters::default()
+        };
+        match Structure::from_path(f, &all, &LoadLimits::default()) {
+            Ok(s) => {
+                assert!(!s.frames[0].is_empty(), "{name}: loaded with no atoms");
+                assert!(
+                    s.frames
+                        .iter()
+                        .flat_map(|fr| &fr.positions)
+                        .all(|p| p.is_finite()),
+                    "{name}: non-finite coordinates"
+                );
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(
+                    msg.contains(&name),
+                    "{name}: error does not name the file: {msg}"
+                );
+                failures.push((name, msg));
+            }
+        }
+    }
+    // Only the deliberately invalid mmCIF may fail (with all atoms kept).
+    assert_eq!(failures.len(), 1, "{failures:#?}");
+    assert!(failures[0].0.ends_with("1YJP_invalid.cif.gz"));
+    assert!(
+        failures[0].1.contains("row 46") || failures[0].1.contains("row: 46"),
+        "{}",
+        failures[0].1
+    );
+}
+
+#[test]
+fn example_and_formats() {
+    let s = load("examples/5iy4.pdb", &Filters::default()).unwrap();
+    assert_eq!(s.frames.len(), 1);
+    assert_eq!(s.frames[0].len(), 6099);
+    assert_eq!(s.report.elements_guessed, 0);
+    // The same entry as PDB and mmCIF gives the same atoms.
+    let pdb = load("train/1bd2.pdb.gz", &Filters::default()).unwrap();
+    let cif = load("train/1bd2.cif.gz", &Filters::default()).unwrap();
+    assert_eq!(pdb.frames[0].len(), cif.frames[0].len());
+    let d = (pdb.frames[0].positions[100] - cif.frames[0].positions[100]).length();
+    assert!(d < 1e-3, "{d}");
+    // Format from content: a PDB file under a misleading name.
+    let text = std::fs::read(common::structure("examples/5iy4.pdb")).unwrap();
+    let s = bytes(&text, "upload.cif").unwrap();
+    assert_eq!(s.format, prot2prot::structure::Format::Pdb);
+}
+
+#[test]
+fn elements_are_inferred_when_the_column_is_missing() {
+    let s = load("train/cobrotoxin_solvated.pdb.gz", &Filters::default()).unwrap();
+    assert!(s.report.elements_guessed > 19_000, "{:?}", s.report);
+    assert!(s.report.waters_dropped > 18_000);
+    let f = &s.frames[0];
+    let count = |sym: &str| f.elements.iter().filter(|e| e.as_str() == sym).count();
+    // Cobrotoxin: 62 residues with hydrogens; no calcium from "CA" names.
+    assert_eq!(count("CA"), 0);
+    assert!(
+        count("H") > 400 && count("C") > 250 && count("S") >= 8,
+        "{}",
+        count("S")
+    );
+    // The solvated RNA: CHARMM names, potassium ions, phosphorus.
+    let rna = load("train/1k5i_rna_solvated.pdb.gz", &Filters::default()).unwrap();
+    let fr = &rna.frames[0];
+    assert!(fr.elements.iter().any(|e| e.as_str() == "P"));
+    assert_eq!(fr.elements.iter().filter(|e| e.as_str() == "K").count(), 22);
+}
+
+#[test]
+fn filters() {
+    let all = load(
+        "train/19hc.pdb.gz",
+        &Filters {
+            waters: true,
+            ..Filters::default()
+        },
+    )
+    .unwrap();
+    let dry = load("train/19hc.pdb.gz", &Filters::default()).unwrap();
+    assert_eq!(
+        all.frames[0].len() - dry.frames[0].len(),
+        dry.report.waters_dropped
+    );
+    assert!(
+        dry.report.altloc_dropped > 0,
+        "19HC has alternate conformers"
+    );
+    let no_h = load(
+        "train/cobrotoxin_solvated.pdb.gz",
+        &Filters {
+            hydrogens: false,
+            ..Filters::default()
+        },
+    )
+    .unwrap();
+    assert!(no_h.frames[0].elements.iter().all(|e| !e.is_hydrogen()));
+    let chain = load(
+        "examples/5iy4.pdb",
+        &Filters {
+            chains: Some(vec!["A".into()]),
+            ..Filters::default()
+        },
+    )
+    .unwrap();
+    assert!(chain.frames[0].len() < 6099 && chain.report.chain_filtered > 0);
+    // Hetero groups: the DMS ligands and ions of elements.pdb go, the
+    // protein stays.
+    let het = load(
+        "edge/elements.pdb",
+        &Filters {
+            hetero: false,
+            ..Filters::default()
+        },
+    )
+    .unwrap();
+    let with = load("edge/elements.pdb", &Filters::default()).unwrap();
+    assert!(het.report.hetero_dropped > 0);
+    assert_eq!(
+        het.frames[0].len() + het.report.hetero_dropped,
+        with.frames[0].len()
+    );
+}
+
+#[test]
+fn modified_residues_stay_with_the_polymer() {
+    let text = "\
+ATOM      1  N   ALA A   1       0.000   0.000   0.000  1.00  0.00           N
+ATOM      2  CA  ALA A   1       1.458   0.000   0.000  1.00  0.00           C
+ATOM      3  C   ALA A   1       2.009   1.420   0.000  1.00  0.00           C
+HETATM    4  N   MSE A   2       3.300   1.600   0.000  1.00  0.00           N
+HETATM    5  CA  MSE A   2       3.900   2.900   0.000  1.00  0.00           C
+HETATM    6  C   MSE A   2       5.400   2.800   0.000  1.00  0.00           C
+HETATM    7 SE   MSE A   2       3.000   4.000   1.500  1.00  0.00          SE
+HETATM    8 ZN    ZN A 101       9.000   9.000   9.000  1.00  0.00          ZN
+END
+";
+    let s = Structure::from_bytes(
+        text.as_bytes(),
+        "mse.pdb",
+        &Filters {
+            hetero: false,
+            ..Filters::default()
+        },
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(s.frames[0].len(), 7);
+    assert_eq!(s.report.hetero_dropped, 1);
+    assert!(s.frames[0].elements.iter().any(|e| e.as_str() == "SE"));
+}
+
+#[test]
+fn multi_model_files_become_frames() {
+    let nmr = load("frames/2juy_nmr_24models.pdb", &Filters::default()).unwrap();
+    assert_eq!(nmr.frames.len(), 24);
+    let nm = load(
+        "frames/1grm_normal_mode_11frames.pdb.gz",
+        &Filters::default(),
+    )
+    .unwrap();
+    assert_eq!(nm.frames.len(), 11);
+    assert_ne!(nm.frames[0].positions, nm.frames[5].positions);
+    let err = nm.frame(11).unwrap_err().to_string();
+    assert!(
+        err.contains("frame 11") && err.contains("11 frame"),
+        "{err}"
+    );
+}
+
+#[test]
+fn broken_inputs_are_typed_errors() {
+    use StructureError as E;
+    assert!(matches!(
+        bytes(b"", "empty.pdb"),
+        Err(E::NotAStructure { .. })
+    ));
+    assert!(matches!(
+        bytes(b"hello\nworld\n", "x.pdb"),
+        Err(E::NotAStructure { .. })
+    ));
+    assert!(matches!(
+        bytes(&[0u8, 1, 2, 3, 255], "bin"),
+        Err(E::NotAStructure { .. })
+    ));
+    // Truncated gzip.
+    let gz = std::fs::read(common::structure("train/1ahsA.pdb.gz")).unwrap();
+    let e = bytes(&gz[..gz.len() / 2], "cut.pdb.gz").unwrap_err();
+    assert!(matches!(e, E::Compression { .. }), "{e}");
+    // A file cut in the middle of a coordinate line.
+    let text = std::fs::read_to_string(common::structure("examples/5iy4.pdb")).unwrap();
+    let cut = &text[..text.find("ATOM    100").unwrap() + 40];
+    let e = bytes(cut.as_bytes(), "cut.pdb").unwrap_err().to_string();
+    assert!(e.contains("cut.pdb") && e.contains("truncated"), "{e}");
+    assert!(e.contains(&format!("line {}", cut.lines().count())), "{e}");
+    // Records but no atoms.
+    let e = bytes(b"HEADER    NOTHING\nEND\n", "none.pdb").unwrap_err();
+    assert!(matches!(e, E::NoAtoms { .. }), "{e}");
+    let far = "\
+data_x
+loop_
+_atom_site.group_PDB
+_atom_site.id
+_atom_site.type_symbol
+_atom_site.label_atom_id
+_atom_site.label_comp_id
+_atom_site.label_asym_id
+_atom_site.label_seq_id
+_atom_site.Cartn_x
+_atom_site.Cartn_y
+_atom_site.Cartn_z
+_atom_site.occupancy
+_atom_site.B_iso_or_equiv
+_atom_site.pdbx_PDB_model_num
+ATOM 1 C CA ALA A 1 1e9 0.0 0.0 1.0 0.0 1
+";
+    let e = bytes(far.as_bytes(), "far.cif").unwrap_err();
+    assert!(matches!(e, E::BadCoordinate { .. }), "{e}");
+    assert!(e.to_string().contains("atom 1"), "{e}");
+    // NaN coordinates.
+    let nan = "ATOM      1  CA  ALA A   1         nan   0.000   0.000  1.00  0.00           C\n";
+    let e = bytes(nan.as_bytes(), "nan.pdb").unwrap_err().to_string();
+    assert!(
+        e.contains("nan.pdb: line 1") && e.contains("not a finite number"),
+        "{e}"
+    );
+    let nan_cif = far.replace("1e9", "nan");
+    let e = bytes(nan_cif.as_bytes(), "nan.cif").unwrap_err();
+    assert!(e.to_string().contains("nan.cif"), "{e}");
+    // Limits.
+    let tiny = LoadLimits {
+        max_atoms: 10,
+        ..LoadLimits::default()
+    };
+    let e =
+        Structure::from_bytes(text.as_bytes(), "big.pdb", &Filters::default(), &tiny).unwrap_err();
+    assert!(matches!(e, E::TooManyAtoms { limit: 10, .. }), "{e}");
+    let small = LoadLimits {
+        max_bytes: 1000,
+        ..LoadLimits::default()
+    };
+    let e = Structure::from_bytes(&gz, "big.pdb.gz", &Filters::default(), &small).unwrap_err();
+    assert!(matches!(e, E::TooLarge { .. }), "{e}");
+    // Missing file.
+    let e = load("does/not/exist.pdb", &Filters::default()).unwrap_err();
+    assert!(
+        matches!(e, E::Io { .. }) && e.to_string().contains("exist.pdb"),
+        "{e}"
+    );
+}
