@@ -32,6 +32,27 @@ pub struct Scene {
     pub viewport: Viewport,
 }
 
+/// Class and radius per element, memoised: a structure has a handful of
+/// distinct elements, and the string tables are too slow to consult once
+/// per atom of a million-atom scene.
+#[derive(Default)]
+struct ElementLookup(Vec<(Element, ElementClass, f32)>);
+
+impl ElementLookup {
+    #[inline]
+    fn get(&mut self, e: Element) -> (ElementClass, f32) {
+        if let Some(&(_, c, r)) = self.0.iter().find(|(k, _, _)| *k == e) {
+            return (c, r);
+        }
+        let entry = (
+            ElementClass::of(e.as_str()),
+            geometry::vdw_radius(e.as_str()),
+        );
+        self.0.push((e, entry.0, entry.1));
+        entry
+    }
+}
+
 /// Mean of the positions, accumulated in f64 so a million atoms far from
 /// the origin centre exactly.
 pub fn centroid(positions: &[Vec3]) -> Vec3 {
@@ -46,38 +67,37 @@ impl Scene {
     pub fn build(frame: &Frame, viewport: &Viewport, size: u32) -> Scene {
         let projection = Projection::new(size);
         let centre = centroid(&frame.positions);
-        let centred: Vec<Vec3> = frame.positions.iter().map(|p| *p - centre).collect();
-        let radii: Vec<f32> = frame
-            .elements
+        let mut lookup = ElementLookup::default();
+        let mut atoms: Vec<SceneAtom> = frame
+            .positions
             .iter()
-            .map(|e| geometry::vdw_radius(e.as_str()))
+            .zip(&frame.elements)
+            .map(|(p, e)| {
+                let (class, radius) = lookup.get(*e);
+                SceneAtom {
+                    pos: viewport.rotation * (*p - centre),
+                    radius,
+                    element: *e,
+                    class,
+                }
+            })
             .collect();
-        let viewport = viewport.fitted(&centred, &radii);
-        let offset = viewport.offset();
-        let mut cam: Vec<Vec3> = centred
-            .iter()
-            .map(|p| viewport.rotation * *p + offset)
-            .collect();
-        let min_z = cam.iter().map(|p| p.z).fold(f32::INFINITY, f32::min);
+        let viewport = viewport.fitted(atoms.iter().map(|a| (a.pos, a.radius)));
+        let mut offset = viewport.offset();
+        let min_z = atoms.iter().map(|a| a.pos.z).fold(f32::INFINITY, f32::min) + offset.z;
         if min_z < CLOSEST_Z {
-            let push = CLOSEST_Z - min_z;
-            cam.iter_mut().for_each(|p| p.z += push);
+            offset.z += CLOSEST_Z - min_z;
         }
-        let mut atoms = Vec::with_capacity(cam.len());
         let mut d_max = 0.0f32;
-        for ((pos, radius), element) in cam.into_iter().zip(radii).zip(&frame.elements) {
-            let (u, v) = projection.project(pos);
-            if !projection.on_canvas(u, v, projection.radius_px(radius, pos.z)) {
-                continue;
+        atoms.retain_mut(|a| {
+            a.pos += offset;
+            let (u, v) = projection.project(a.pos);
+            if !projection.on_canvas(u, v, projection.radius_px(a.radius, a.pos.z)) {
+                return false;
             }
-            d_max = d_max.max(geometry::depth(pos));
-            atoms.push(SceneAtom {
-                pos,
-                radius,
-                element: *element,
-                class: ElementClass::of(element.as_str()),
-            });
-        }
+            d_max = d_max.max(geometry::depth(a.pos));
+            true
+        });
         Scene {
             projection,
             atoms_total: frame.len(),

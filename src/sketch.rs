@@ -64,8 +64,10 @@ pub struct Sketch {
     pub simple: Option<RgbImage>,
 }
 
-/// Gradient steps: disc k has radius f·r with f = 1, 2/3, 1/3.
+/// Gradient steps: disc k has radius f·r with f = 1, 2/3, 1/3, and its
+/// surface is √(1 − f²) of a radius nearer than the atom centre.
 const STEPS: [f32; 3] = [1.0, 2.0 / 3.0, 1.0 / 3.0];
+const LIFTS: [f32; 3] = [0.0, 0.745_356, 0.942_809];
 
 /// One atom's drawing parameters, ready for the pixel loop.
 struct Disc {
@@ -120,8 +122,7 @@ fn disc(a: &Projected, d_max: f32, mode: SketchMode) -> Disc {
     let (rr, gg) = (a.code.0 as f32, a.code.1 as f32);
     let mut r = [0.0; 3];
     let mut c = [[0.0; 3]; 3];
-    for (k, f) in STEPS.iter().enumerate() {
-        let lift = (1.0 - f * f).sqrt();
+    for (k, (f, lift)) in STEPS.iter().zip(LIFTS).enumerate() {
         let (rk, dk) = match mode {
             SketchMode::Precise => (f * a.r_px, a.d - a.vdw * lift),
             SketchMode::Compat => ((f * a.r_px).floor(), a.d - a.r_px * lift),
@@ -344,11 +345,8 @@ impl Disc {
 /// Draws the scene's sketch (and its simple variant when `simple`).
 pub fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
     let size = scene.projection.size as usize;
-    // Front to back (nearest first); a stable radix sort keeps input order
-    // among equal depths and is O(n) for million-atom scenes.
-    let mut atoms = project(scene);
-    radsort::sort_by_key(&mut atoms, |a| a.d);
-    // Bin atoms (in depth order) by the bands their discs touch.
+    let atoms = project(scene);
+    // Bin atoms by the bands their discs touch (counting sort, input order).
     let bands = size.div_ceil(BAND);
     let band_range = |a: &Projected| {
         let outer = a.r_px + 2.0;
@@ -387,14 +385,30 @@ pub fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
         None => (0..bands).map(|_| None).collect(),
     };
     full_rows.zip(simple_rows).enumerate().for_each_init(
-        || (Canvas::new(size), simple.then(|| Canvas::new(size))),
-        |(full, simple_canvas), (b, (out, simple_out))| {
+        || {
+            (
+                Canvas::new(size),
+                simple.then(|| Canvas::new(size)),
+                Vec::new(),
+            )
+        },
+        |(full, simple_canvas, order), (b, (out, simple_out))| {
             let (by0, rows) = (b * BAND, (size - b * BAND).min(BAND));
             full.reset(by0, rows);
             if let Some(sc) = simple_canvas.as_mut() {
                 sc.reset(by0, rows);
             }
-            for &i in &binned[start[b] as usize..start[b + 1] as usize] {
+            // Front to back (nearest first). The stable radix sort keeps
+            // input order among equal depths; sorting per band keeps it in
+            // cache and in parallel.
+            order.clear();
+            order.extend(
+                binned[start[b] as usize..start[b + 1] as usize]
+                    .iter()
+                    .map(|&i| (atoms[i as usize].d, i)),
+            );
+            radsort::sort_by_key(order, |e: &(f32, u32)| e.0);
+            for &(_, i) in order.iter() {
                 let d = disc(&atoms[i as usize], scene.d_max, mode);
                 draw_disc(&d, full, simple_canvas.as_mut());
             }

@@ -188,17 +188,17 @@ impl Viewport {
     }
 
     /// With `fit`, the smallest distance at which every atom sphere of the
-    /// centred, rotated molecule lies inside the image with a small margin
-    /// (closed form of the web app's zoom-to-fit; independent of the image
-    /// size because the focal length scales with it). Rounded up to 0.1 Å.
-    pub fn fitted(&self, centred: &[Vec3], radii: &[f32]) -> Viewport {
+    /// molecule (centred and already rotated by this viewport: `(position,
+    /// radius)` pairs) lies inside the image with a small margin (closed
+    /// form of the web app's zoom-to-fit; independent of the image size
+    /// because the focal length scales with it). Rounded up to 0.1 Å.
+    pub fn fitted(&self, rotated: impl IntoIterator<Item = (Vec3, f32)>) -> Viewport {
         if !self.fit {
             return *self;
         }
         let t = (0.5 - FIT_MARGIN) * 1024.0 / FOCAL_PX_AT_1024;
         let mut dist = CLOSEST_Z;
-        for (p, &r) in centred.iter().zip(radii) {
-            let q = self.rotation * *p;
+        for (q, r) in rotated {
             let x = (q.x + self.pan.x).abs() + r;
             let y = (q.y - self.pan.y).abs() + r;
             dist = dist.max(x.max(y) / t - q.z);
@@ -284,12 +284,11 @@ mod tests {
     #[test]
     fn fit_puts_every_sphere_inside_the_margin() {
         let pts = [Vec3::new(-30.0, 0.0, 0.0), Vec3::new(30.0, 10.0, 5.0)];
-        let radii = [1.7, 1.7];
         let v = Viewport {
             fit: true,
             ..Viewport::default()
         }
-        .fitted(&pts, &radii);
+        .fitted(pts.iter().map(|p| (*p, 1.7)));
         assert!(!v.fit);
         let t = (0.5 - FIT_MARGIN) * 1024.0 / FOCAL_PX_AT_1024;
         let needed = (30.0 + 1.7) / t;
