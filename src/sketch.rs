@@ -401,15 +401,17 @@ pub fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
             // Front to back (nearest first). The stable radix sort keeps
             // input order among equal depths; sorting per band keeps it in
             // cache and in parallel.
+            // Whole records are sorted, not indices, so drawing reads them
+            // sequentially (random reads of a million atoms miss cache).
             order.clear();
             order.extend(
                 binned[start[b] as usize..start[b + 1] as usize]
                     .iter()
-                    .map(|&i| (atoms[i as usize].d, i)),
+                    .map(|&i| atoms[i as usize]),
             );
-            radsort::sort_by_key(order, |e: &(f32, u32)| e.0);
-            for &(_, i) in order.iter() {
-                let d = disc(&atoms[i as usize], scene.d_max, mode);
+            radsort::sort_by_key(order, |a: &Projected| a.d);
+            for a in order.iter() {
+                let d = disc(a, scene.d_max, mode);
                 draw_disc(&d, full, simple_canvas.as_mut());
             }
             full.write_into(out);
