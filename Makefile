@@ -27,9 +27,10 @@ setup: $(VENV)/.installed
 build: setup
 	cargo build --release --locked
 
-# Main job: render the example structure with the bundled models.
+# Main job: the HTTP render service with the bundled models, on embedded
+# defaults (127.0.0.1:8080; PROT2PROT_* variables or flags change them).
 run: build
-	$(BIN) render $(EXAMPLE) --viewport '{"fit": true}' --size 512 --out 5iy4.png
+	$(BIN) serve
 
 # The plumbing test model (never a product model): fixed-seed U-Net-like
 # ONNX graph, golden input sketched by the CLI, golden output from Python.

@@ -18,6 +18,7 @@ pub mod geometry;
 pub mod models;
 pub mod pipeline;
 pub mod scene;
+pub mod server;
 pub mod sketch;
 pub mod structure;
 pub mod viewport;

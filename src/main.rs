@@ -32,6 +32,8 @@ enum Command {
     Verify(ModelArgs),
     /// List the installed models.
     Models(ModelArgs),
+    /// Run the HTTP render service.
+    Serve(Box<prot2prot::server::Config>),
 }
 
 #[derive(Args)]
@@ -152,6 +154,7 @@ fn main() -> ExitCode {
         Command::Sketch(a) => sketch(a),
         Command::Verify(a) => verify(a),
         Command::Models(a) => list_models(a),
+        Command::Serve(c) => serve(*c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -330,4 +333,47 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
     }
     let _ = generator::ORT_LIB_NAME;
     Ok(())
+}
+
+fn serve(config: prot2prot::server::Config) -> Result<(), Failure> {
+    use prot2prot::server::config::LogFormat;
+    let filter = tracing_subscriber::EnvFilter::try_from_env("PROT2PROT_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt().with_env_filter(filter);
+    match config.log_format {
+        LogFormat::Json => builder.json().init(),
+        LogFormat::Text => builder.init(),
+    }
+    let opts = SessionOptions {
+        intra_threads: config.threads,
+    };
+    // A service without usable models still starts (and says so on
+    // /readyz) so that operators can see why.
+    let registry = match Registry::load(&config.models, config.ort_lib.as_deref(), opts) {
+        Ok(r) => r,
+        Err(e) => {
+            tracing::error!(error = %e, "no models loaded");
+            Registry {
+                dir: config.models.clone(),
+                models: Vec::new(),
+                refused: vec![prot2prot::models::Refused {
+                    id: "manifest".into(),
+                    error: e,
+                }],
+            }
+        }
+    };
+    for r in &registry.refused {
+        tracing::error!(model = %r.id, error = %r.error, "model refused");
+    }
+    if registry.models.is_empty() && registry.refused.is_empty() {
+        tracing::warn!(dir = %config.models.display(), "no product models installed; /readyz reports not ready");
+    }
+    let state = prot2prot::server::AppState::new(config, registry).map_err(Failure::Other)?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Failure::Other(e.to_string()))?;
+    rt.block_on(prot2prot::server::serve(std::sync::Arc::new(state)))
+        .map_err(|e| Failure::Other(format!("server: {e}")))
 }

@@ -1,0 +1,35 @@
+# Prot2Prot render service. Build from the repository root:
+#   docker build -f docker/Dockerfile -t prot2prot .
+# (No Docker engine runs on the development machines; this file is unbuilt
+# there — see README.)
+
+FROM rust:1.95-slim-bookworm AS build
+WORKDIR /src
+COPY Cargo.toml Cargo.lock ./
+COPY src src
+COPY benches benches
+COPY openapi.yaml ./
+RUN cargo build --release --locked --bin prot2prot
+
+# The ONNX Runtime shared library comes from the PyPI wheel, as in development.
+FROM python:3.11-slim-bookworm AS ort
+RUN pip install --no-cache-dir onnxruntime==1.31.1
+
+FROM debian:bookworm-slim
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends ca-certificates curl \
+    && rm -rf /var/lib/apt/lists/*
+COPY --from=build /src/target/release/prot2prot /usr/local/bin/prot2prot
+COPY --from=ort /usr/local/lib/python3.11/site-packages/onnxruntime/capi/libonnxruntime.so.1.31.1 /usr/local/lib/
+COPY models /usr/local/share/prot2prot/models
+RUN useradd --system --uid 10001 --create-home --home-dir /var/lib/prot2prot prot2prot
+USER prot2prot
+ENV PROT2PROT_BIND=0.0.0.0:8080 \
+    PROT2PROT_MODELS=/usr/local/share/prot2prot/models \
+    PROT2PROT_FETCH_CACHE=/var/lib/prot2prot/structures \
+    ORT_DYLIB_PATH=/usr/local/lib/libonnxruntime.so.1.31.1
+EXPOSE 8080
+HEALTHCHECK --interval=30s --timeout=3s --start-period=20s \
+    CMD curl -fsS http://127.0.0.1:8080/readyz || exit 1
+ENTRYPOINT ["prot2prot"]
+CMD ["serve"]

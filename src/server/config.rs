@@ -1,0 +1,125 @@
+//! Service configuration: flags, each with a `PROT2PROT_*` environment
+//! variable, and defaults that run on a laptop with the bundled models.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+
+use super::fetch::FetchConfig;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    Text,
+    Json,
+}
+
+#[derive(Clone, Debug, Args)]
+pub struct Config {
+    /// Address to listen on.
+    #[arg(long, env = "PROT2PROT_BIND", default_value = "127.0.0.1:8080")]
+    pub bind: String,
+    /// Directory holding manifest.json and the ONNX models.
+    #[arg(long, env = "PROT2PROT_MODELS", default_value = "models")]
+    pub models: PathBuf,
+    /// Path to libonnxruntime.so.1.31.1 (default: ORT_DYLIB_PATH, then the project's .venv).
+    #[arg(long, env = "PROT2PROT_ORT_LIB")]
+    pub ort_lib: Option<PathBuf>,
+    /// Intra-op threads per inference (0 = all cores).
+    #[arg(long, env = "PROT2PROT_THREADS", default_value_t = 0)]
+    pub threads: usize,
+    /// Renders running at once (0 = one per core).
+    #[arg(long, env = "PROT2PROT_WORKERS", default_value_t = 0)]
+    pub render_workers: usize,
+    /// Renders allowed to wait for a worker; beyond that requests get 503.
+    #[arg(long, env = "PROT2PROT_QUEUE", default_value_t = 16)]
+    pub queue: usize,
+    /// Per-request deadline for queueing plus rendering, in milliseconds.
+    #[arg(long, env = "PROT2PROT_DEADLINE_MS", default_value_t = 30_000)]
+    pub deadline_ms: u64,
+    /// Largest request body (uploads), in bytes.
+    #[arg(long, env = "PROT2PROT_MAX_BODY_BYTES", default_value_t = 64 << 20)]
+    pub max_body_bytes: usize,
+    /// Largest decompressed structure, in bytes.
+    #[arg(long, env = "PROT2PROT_MAX_STRUCTURE_BYTES", default_value_t = 512 << 20)]
+    pub max_structure_bytes: usize,
+    /// Most atoms in one frame.
+    #[arg(long, env = "PROT2PROT_MAX_ATOMS", default_value_t = 2_000_000)]
+    pub max_atoms: usize,
+    /// Most frames (models) in one file.
+    #[arg(long, env = "PROT2PROT_MAX_FRAMES", default_value_t = 1000)]
+    pub max_frames: usize,
+    /// Largest image size in pixels (renders are further limited to the sizes each model serves).
+    #[arg(long, env = "PROT2PROT_MAX_SIZE", default_value_t = 2048)]
+    pub max_size: u32,
+    /// Bytes of finished PNGs kept in memory.
+    #[arg(long, env = "PROT2PROT_CACHE_BYTES", default_value_t = 256 << 20)]
+    pub cache_bytes: usize,
+    /// URL template for PDB IDs ({id}: canonical ID, {id_lower}: lower case).
+    #[arg(
+        long,
+        env = "PROT2PROT_PDB_MIRROR",
+        default_value = "https://files.rcsb.org/download/{id}.cif.gz"
+    )]
+    pub pdb_mirror: String,
+    /// URL template for AlphaFold DB IDs (AF-<UniProt>-F1).
+    #[arg(
+        long,
+        env = "PROT2PROT_ALPHAFOLD_MIRROR",
+        default_value = "https://alphafold.ebi.ac.uk/files/{id}-model_v4.cif"
+    )]
+    pub alphafold_mirror: String,
+    /// Where fetched structures are cached (default ~/.cache/prot2prot/structures).
+    #[arg(long, env = "PROT2PROT_FETCH_CACHE")]
+    pub fetch_cache: Option<PathBuf>,
+    /// Serve fetched structures from the cache only; never contact the mirror.
+    #[arg(long, env = "PROT2PROT_OFFLINE")]
+    pub offline: bool,
+    /// Mirror connect timeout, in milliseconds.
+    #[arg(long, env = "PROT2PROT_FETCH_CONNECT_MS", default_value_t = 5_000)]
+    pub fetch_connect_ms: u64,
+    /// Mirror total timeout per download, in milliseconds.
+    #[arg(long, env = "PROT2PROT_FETCH_TIMEOUT_MS", default_value_t = 30_000)]
+    pub fetch_timeout_ms: u64,
+    /// Largest download, in bytes.
+    #[arg(long, env = "PROT2PROT_FETCH_MAX_BYTES", default_value_t = 200 << 20)]
+    pub fetch_max_bytes: usize,
+    /// Allowed CORS origins, comma-separated ("*" for any); none by default.
+    #[arg(long, env = "PROT2PROT_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Option<Vec<String>>,
+    /// Log format.
+    #[arg(long, env = "PROT2PROT_LOG_FORMAT", value_enum, default_value = "text")]
+    pub log_format: LogFormat,
+}
+
+impl Config {
+    pub fn workers(&self) -> usize {
+        if self.render_workers > 0 {
+            self.render_workers
+        } else {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        }
+    }
+
+    pub fn deadline(&self) -> Duration {
+        Duration::from_millis(self.deadline_ms)
+    }
+
+    pub fn fetch_config(&self) -> FetchConfig {
+        let cache_dir = self.fetch_cache.clone().unwrap_or_else(|| {
+            std::env::var_os("HOME")
+                .map(PathBuf::from)
+                .unwrap_or_else(std::env::temp_dir)
+                .join(".cache/prot2prot/structures")
+        });
+        FetchConfig {
+            pdb_template: self.pdb_mirror.clone(),
+            alphafold_template: self.alphafold_mirror.clone(),
+            cache_dir,
+            offline: self.offline,
+            connect_timeout: Duration::from_millis(self.fetch_connect_ms),
+            timeout: Duration::from_millis(self.fetch_timeout_ms),
+            max_bytes: self.fetch_max_bytes,
+        }
+    }
+}

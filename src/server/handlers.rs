@@ -1,0 +1,262 @@
+//! Thin HTTP handlers: parse, validate, delegate to `render::execute`.
+
+use axum::Json;
+use axum::body::{Body, Bytes};
+use axum::extract::{FromRequest, Multipart, RawQuery, Request, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+
+use super::Shared;
+use super::fetch::StructureId;
+use super::options::{JsonRequest, Query, RenderOptions};
+use super::problem::Problem;
+use super::render::{self, Source};
+
+const OPENAPI: &str = include_str!("../../openapi.yaml");
+
+/// `POST /v1/render`: multipart upload or JSON (ID or inline text).
+pub async fn render_post(State(state): State<Shared>, req: Request) -> Response {
+    let headers = req.headers().clone();
+    match parse_post(&state, req).await {
+        Ok((source, opts)) => match opts.validate(state.config.max_size) {
+            Ok(job) => render::execute(state, source, job, &headers)
+                .await
+                .into_response(),
+            Err(p) => p.into_response(),
+        },
+        Err(p) => p.into_response(),
+    }
+}
+
+/// `GET /v1/render?pdb_id=…`: the same, for curl and browsers.
+pub async fn render_get(
+    State(state): State<Shared>,
+    headers: HeaderMap,
+    RawQuery(query): RawQuery,
+) -> Response {
+    let result = async {
+        let q: Query = serde_urlencoded::from_str(query.as_deref().unwrap_or(""))
+            .map_err(|e| Problem::invalid_options(format!("query: {e}")))?;
+        let (id, opts) = q.into_parts();
+        let id = StructureId::parse(&id)?;
+        let job = opts.validate(state.config.max_size)?;
+        render::execute(state, Source::Id(id), job, &headers).await
+    }
+    .await;
+    result.into_response()
+}
+
+async fn read_body(state: &Shared, body: Body) -> Result<Bytes, Problem> {
+    axum::body::to_bytes(body, state.config.max_body_bytes)
+        .await
+        .map_err(|e| {
+            let too_large = std::error::Error::source(&e)
+                .is_some_and(|s| s.is::<http_body_util::LengthLimitError>());
+            if too_large {
+                Problem::new(
+                    StatusCode::PAYLOAD_TOO_LARGE,
+                    "body-too-large",
+                    "Request body too large",
+                    format!("the limit is {} bytes", state.config.max_body_bytes),
+                )
+            } else {
+                Problem::bad_request(format!("cannot read the request body: {e}"))
+            }
+        })
+}
+
+async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptions), Problem> {
+    let ctype = req
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let (parts, body) = req.into_parts();
+    let bytes = read_body(state, body).await?;
+    if ctype.starts_with("application/json") {
+        let r: JsonRequest = serde_json::from_slice(&bytes)
+            .map_err(|e| Problem::bad_request(format!("JSON body: {e}")))?;
+        let source = match (r.pdb_id, r.structure) {
+            (Some(id), None) => Source::Id(StructureId::parse(&id)?),
+            (None, Some(text)) => Source::Upload {
+                name: "structure".into(),
+                bytes: Bytes::from(text),
+            },
+            _ => {
+                return Err(Problem::bad_request(
+                    "give exactly one of `pdb_id` or `structure` (inline PDB/mmCIF text)",
+                ));
+            }
+        };
+        return Ok((source, r.options));
+    }
+    if ctype.starts_with("multipart/form-data") {
+        let req = Request::from_parts(parts, Body::from(bytes));
+        let mut mp = Multipart::from_request(req, &())
+            .await
+            .map_err(|e| Problem::bad_request(format!("multipart body: {e}")))?;
+        let mut structure = None;
+        let mut options = RenderOptions::default();
+        while let Some(field) = mp
+            .next_field()
+            .await
+            .map_err(|e| Problem::bad_request(format!("multipart body: {e}")))?
+        {
+            let name = field.name().unwrap_or("").to_string();
+            let file = field.file_name().map(str::to_string);
+            let data = field
+                .bytes()
+                .await
+                .map_err(|e| Problem::bad_request(format!("multipart part {name:?}: {e}")))?;
+            match name.as_str() {
+                "structure" => structure = Some((file.unwrap_or_else(|| "structure".into()), data)),
+                "options" => {
+                    options = serde_json::from_slice(&data)
+                        .map_err(|e| Problem::invalid_options(format!("options part: {e}")))?
+                }
+                other => {
+                    return Err(Problem::bad_request(format!(
+                        "unexpected multipart part {other:?}; expected `structure` and optional `options`"
+                    )));
+                }
+            }
+        }
+        let (name, bytes) = structure
+            .ok_or_else(|| Problem::bad_request("multipart body has no `structure` part"))?;
+        return Ok((Source::Upload { name, bytes }, options));
+    }
+    Err(Problem::new(
+        StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        "unsupported-media-type",
+        "Unsupported media type",
+        format!(
+            "Content-Type {ctype:?}: send multipart/form-data (parts `structure`, `options`) or application/json"
+        ),
+    ))
+}
+
+#[derive(Serialize)]
+struct StyleInfo {
+    style: String,
+    display_name: String,
+    description: String,
+    sizes: Vec<u32>,
+    models: Vec<ModelInfo>,
+}
+
+#[derive(Serialize)]
+struct ModelInfo {
+    id: String,
+    sizes: Vec<u32>,
+    sketch_version: String,
+    sha256: String,
+    quality: serde_json::Value,
+}
+
+/// `GET /v1/styles`: styles, sizes and looks from the manifest.
+pub async fn styles(State(state): State<Shared>) -> Json<serde_json::Value> {
+    let mut out: Vec<StyleInfo> = Vec::new();
+    for m in &state.models.models {
+        let e = &m.entry;
+        let info = ModelInfo {
+            id: e.id.clone(),
+            sizes: e.sizes.clone(),
+            sketch_version: e.sketch_version.clone(),
+            sha256: e.sha256.clone(),
+            quality: e.quality.clone(),
+        };
+        match out.iter_mut().find(|s| s.style == e.style) {
+            Some(s) => {
+                s.sizes.extend(&e.sizes);
+                s.sizes.sort_unstable();
+                s.sizes.dedup();
+                s.models.push(info);
+            }
+            None => out.push(StyleInfo {
+                style: e.style.clone(),
+                display_name: e.display_name.clone(),
+                description: e.description.clone(),
+                sizes: e.sizes.clone(),
+                models: vec![info],
+            }),
+        }
+    }
+    Json(serde_json::json!({
+        "styles": out,
+        "colorize": {
+            "color": "hex #RRGGBB or #RGB",
+            "color_strength": {"min": 0.0, "max": 1.0, "default": crate::colorize::DEFAULT_STRENGTH},
+            "color_blend": {"min": 0.0, "max": crate::colorize::MAX_BLEND, "default": crate::colorize::DEFAULT_BLEND},
+        },
+    }))
+}
+
+pub async fn healthz() -> Json<serde_json::Value> {
+    Json(serde_json::json!({"status": "ok"}))
+}
+
+/// `GET /readyz`: 200 once every listed model loaded and passed its
+/// in-process reference check.
+pub async fn readyz(State(state): State<Shared>) -> Response {
+    let models: Vec<_> = state
+        .models
+        .models
+        .iter()
+        .map(|m| serde_json::json!({"id": m.entry.id, "max_abs_diff": m.reference.max_abs_diff}))
+        .collect();
+    if state.models.ready() {
+        return Json(serde_json::json!({"ready": true, "models": models})).into_response();
+    }
+    let detail = if state.models.models.is_empty() && state.models.refused.is_empty() {
+        format!("no models are installed in {}", state.models.dir.display())
+    } else {
+        state
+            .models
+            .refused
+            .iter()
+            .map(|r| format!("{}: {}", r.id, r.error))
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    Problem::new(
+        StatusCode::SERVICE_UNAVAILABLE,
+        "not-ready",
+        "Not ready",
+        detail,
+    )
+    .retry_after(10)
+    .into_response()
+}
+
+pub async fn metrics(State(state): State<Shared>) -> Response {
+    let mut r = state.metrics.render_text().into_response();
+    r.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/plain; version=0.0.4; charset=utf-8"),
+    );
+    r
+}
+
+pub async fn openapi() -> Response {
+    let mut r = OPENAPI.into_response();
+    r.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/yaml"),
+    );
+    r
+}
+
+pub async fn not_found(req: Request) -> Problem {
+    Problem::new(
+        StatusCode::NOT_FOUND,
+        "not-found",
+        "No such endpoint",
+        format!(
+            "{} {} is not an endpoint; see /openapi.yaml",
+            req.method(),
+            req.uri().path()
+        ),
+    )
+}

@@ -1,0 +1,160 @@
+//! The HTTP render service (axum). Handlers stay thin: they parse the
+//! request, then call [`render::execute`], which runs the library pipeline
+//! on the blocking pool under a bounded render queue.
+
+pub mod config;
+pub mod fetch;
+pub mod handlers;
+pub mod metrics;
+pub mod options;
+pub mod problem;
+pub mod render;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, MatchedPath, Request, State};
+use axum::http::HeaderValue;
+use axum::middleware::{self, Next};
+use axum::response::Response;
+use axum::routing::get;
+use tower_http::cors::{AllowOrigin, CorsLayer};
+use tower_http::request_id::{
+    MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
+};
+use tower_http::trace::TraceLayer;
+
+pub use config::Config;
+
+use crate::models::Registry;
+
+pub struct AppState {
+    pub config: Config,
+    pub models: Registry,
+    pub fetcher: fetch::Fetcher,
+    pub metrics: metrics::Metrics,
+    pub queue: render::Queue,
+    pub cache: render::PngCache,
+}
+
+pub type Shared = Arc<AppState>;
+
+impl AppState {
+    pub fn new(config: Config, models: Registry) -> Result<AppState, String> {
+        let fetcher = fetch::Fetcher::new(config.fetch_config())?;
+        Ok(AppState {
+            queue: render::Queue::new(config.workers(), config.queue),
+            cache: render::PngCache::new(config.cache_bytes),
+            fetcher,
+            metrics: metrics::Metrics::new(),
+            models,
+            config,
+        })
+    }
+}
+
+/// Request ids: a process-wide counter, unique and cheap.
+#[derive(Clone, Default)]
+struct Counter(Arc<std::sync::atomic::AtomicU64>);
+
+impl MakeRequestId for Counter {
+    fn make_request_id<B>(&mut self, _: &axum::http::Request<B>) -> Option<RequestId> {
+        let n = self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        HeaderValue::from_str(&format!("{n:x}"))
+            .ok()
+            .map(RequestId::new)
+    }
+}
+
+async fn track(State(state): State<Shared>, req: Request, next: Next) -> Response {
+    let route = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map(|p| p.as_str().to_string())
+        .unwrap_or_else(|| "unmatched".into());
+    let t = Instant::now();
+    let resp = next.run(req).await;
+    let m = &state.metrics;
+    m.requests
+        .with_label_values(&[route.as_str(), resp.status().as_str()])
+        .inc();
+    m.request_seconds
+        .with_label_values(&[route.as_str()])
+        .observe(t.elapsed().as_secs_f64());
+    resp
+}
+
+pub fn router(state: Shared) -> Router {
+    let cors = match &state.config.cors_origins {
+        Some(list) if list.iter().any(|o| o == "*") => CorsLayer::permissive(),
+        Some(list) => CorsLayer::new().allow_origin(AllowOrigin::list(
+            list.iter().filter_map(|o| HeaderValue::from_str(o).ok()),
+        )),
+        None => CorsLayer::new(),
+    };
+    let x_request_id = axum::http::HeaderName::from_static("x-request-id");
+    Router::new()
+        .route(
+            "/v1/render",
+            get(handlers::render_get).post(handlers::render_post),
+        )
+        .route("/v1/styles", get(handlers::styles))
+        .route("/healthz", get(handlers::healthz))
+        .route("/readyz", get(handlers::readyz))
+        .route("/metrics", get(handlers::metrics))
+        .route("/openapi.yaml", get(handlers::openapi))
+        .fallback(handlers::not_found)
+        .layer(middleware::from_fn_with_state(state.clone(), track))
+        // Bodies are read by the handlers with their own limit so that an
+        // oversized upload gets a problem+json 413.
+        .layer(DefaultBodyLimit::disable())
+        .layer(cors)
+        .layer(PropagateRequestIdLayer::new(x_request_id.clone()))
+        .layer(
+            TraceLayer::new_for_http().make_span_with(|req: &axum::http::Request<_>| {
+                let id = req
+                    .headers()
+                    .get("x-request-id")
+                    .and_then(|v| v.to_str().ok())
+                    .unwrap_or("-");
+                tracing::info_span!("request", id, method = %req.method(), uri = %req.uri())
+            }),
+        )
+        .layer(SetRequestIdLayer::new(x_request_id, Counter::default()))
+        .with_state(state)
+}
+
+/// Serves until SIGTERM/SIGINT, then stops accepting, lets in-flight
+/// requests finish and returns.
+pub async fn serve(state: Shared) -> std::io::Result<()> {
+    let listener = tokio::net::TcpListener::bind(&state.config.bind).await?;
+    tracing::info!(addr = %listener.local_addr()?, models = state.models.models.len(), ready = state.models.ready(), "listening");
+    axum::serve(listener, router(state))
+        .with_graceful_shutdown(shutdown_signal())
+        .await?;
+    tracing::info!("shut down cleanly");
+    Ok(())
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+    tracing::info!("shutdown signal: finishing in-flight requests");
+}

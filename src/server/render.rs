@@ -1,0 +1,334 @@
+//! Request execution: structure bytes + validated options → PNG, through
+//! the PNG cache, a bounded render queue and the blocking thread pool.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use axum::body::Bytes;
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use lru::LruCache;
+use sha2::{Digest, Sha256};
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
+
+use super::Shared;
+use super::fetch::{Origin, StructureId};
+use super::options::{Job, Output};
+use super::problem::Problem;
+use crate::pipeline::{self, RenderRequest};
+use crate::sketch::SketchMode;
+use crate::structure::{LoadLimits, Structure};
+
+/// Where the structure of a request comes from.
+pub enum Source {
+    Upload { name: String, bytes: Bytes },
+    Id(StructureId),
+}
+
+/// A bounded render queue: `workers` renders run, at most `max_waiting`
+/// wait; anyone beyond is turned away at once rather than queued without
+/// bound.
+pub struct Queue {
+    permits: Arc<Semaphore>,
+    waiting: AtomicUsize,
+    max_waiting: usize,
+}
+
+struct Waiting<'a>(&'a AtomicUsize, &'a prometheus::IntGauge);
+
+impl Drop for Waiting<'_> {
+    fn drop(&mut self) {
+        let n = self.0.fetch_sub(1, Ordering::SeqCst) - 1;
+        self.1.set(n as i64);
+    }
+}
+
+impl Queue {
+    pub fn new(workers: usize, max_waiting: usize) -> Queue {
+        Queue {
+            permits: Arc::new(Semaphore::new(workers.max(1))),
+            waiting: AtomicUsize::new(0),
+            max_waiting,
+        }
+    }
+
+    async fn acquire(&self, depth: &prometheus::IntGauge) -> Result<OwnedSemaphorePermit, Problem> {
+        if let Ok(p) = self.permits.clone().try_acquire_owned() {
+            return Ok(p);
+        }
+        let before = self.waiting.fetch_add(1, Ordering::SeqCst);
+        let _guard = Waiting(&self.waiting, depth);
+        depth.set(before as i64 + 1);
+        if before >= self.max_waiting {
+            return Err(Problem::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "queue-full",
+                "Render queue is full",
+                format!("{before} renders are already waiting; retry shortly"),
+            )
+            .retry_after(1));
+        }
+        self.permits.clone().acquire_owned().await.map_err(|_| {
+            Problem::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "shutting-down",
+                "Service is shutting down",
+                "retry on another instance",
+            )
+            .retry_after(5)
+        })
+    }
+}
+
+/// A finished render, as cached and served.
+#[derive(Clone)]
+pub struct Finished {
+    pub png: Bytes,
+    pub model_id: String,
+    pub atoms_drawn: usize,
+    pub atoms_off_canvas: usize,
+    pub viewport: String,
+    pub render_ms: f64,
+}
+
+/// LRU of finished PNGs, bounded in bytes.
+pub struct PngCache {
+    inner: Mutex<(LruCache<[u8; 32], Finished>, usize)>,
+    max_bytes: usize,
+}
+
+impl PngCache {
+    pub fn new(max_bytes: usize) -> PngCache {
+        PngCache {
+            inner: Mutex::new((LruCache::unbounded(), 0)),
+            max_bytes,
+        }
+    }
+
+    fn get(&self, key: &[u8; 32]) -> Option<Finished> {
+        let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        g.0.get(key).cloned()
+    }
+
+    fn put(&self, key: [u8; 32], value: Finished) {
+        let size = value.png.len();
+        if size > self.max_bytes {
+            return;
+        }
+        let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(old) = g.0.put(key, value) {
+            g.1 -= old.png.len();
+        }
+        g.1 += size;
+        while g.1 > self.max_bytes {
+            match g.0.pop_lru() {
+                Some((_, v)) => g.1 -= v.png.len(),
+                None => break,
+            }
+        }
+    }
+}
+
+fn etag_of(key: &[u8; 32]) -> String {
+    format!("\"{}\"", hex::encode(&key[..16]))
+}
+
+fn matches_etag(headers: &HeaderMap, etag: &str) -> bool {
+    headers
+        .get_all(header::IF_NONE_MATCH)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .map(str::trim)
+        .any(|t| t == "*" || t == etag || t.strip_prefix("W/") == Some(etag))
+}
+
+fn respond(f: &Finished, etag: &str, hit: bool) -> Response {
+    let mut r = (StatusCode::OK, f.png.clone()).into_response();
+    let h = r.headers_mut();
+    let put = |h: &mut HeaderMap, k: &'static str, v: String| {
+        if let Ok(v) = HeaderValue::from_str(&v) {
+            h.insert(k, v);
+        }
+    };
+    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
+    put(h, "etag", etag.to_string());
+    put(h, "cache-control", "public, max-age=3600".into());
+    put(h, "x-render-time-ms", format!("{:.1}", f.render_ms));
+    put(h, "x-atom-count", f.atoms_drawn.to_string());
+    put(h, "x-atoms-off-canvas", f.atoms_off_canvas.to_string());
+    put(h, "x-model-id", f.model_id.clone());
+    put(h, "x-viewport", f.viewport.clone());
+    put(h, "x-cache", if hit { "hit" } else { "miss" }.into());
+    r
+}
+
+/// Runs one render request end to end.
+pub async fn execute(
+    state: Shared,
+    source: Source,
+    job: Job,
+    headers: &HeaderMap,
+) -> Result<Response, Problem> {
+    let t0 = Instant::now();
+    let deadline = t0 + state.config.deadline();
+    // Fail fast on options that no model can serve, before any fetch.
+    let (model_id, model_sha, mode) = match job.output {
+        Output::Render => {
+            let m = state.models.find(&job.style, job.size)?;
+            (m.entry.id.clone(), m.entry.sha256.clone(), m.sketch_mode)
+        }
+        Output::Sketch => match state.models.find(&job.style, job.size) {
+            Ok(m) => (
+                "sketch".to_string(),
+                m.entry.sketch_version.clone(),
+                m.sketch_mode,
+            ),
+            Err(_) => (
+                "sketch".to_string(),
+                SketchMode::Precise.version().to_string(),
+                SketchMode::Precise,
+            ),
+        },
+    };
+    let (name, bytes) = match source {
+        Source::Upload { name, bytes } => (name, bytes),
+        Source::Id(id) => {
+            let r = state.fetcher.get(&id).await;
+            let label = match &r {
+                Ok((_, Origin::Cache)) => "cache",
+                Ok((_, Origin::Mirror)) => "mirror",
+                Err(p) if p.status == StatusCode::NOT_FOUND => "not_found",
+                Err(_) => "error",
+            };
+            state.metrics.fetches.with_label_values(&[label]).inc();
+            (id.as_str().to_string(), r?.0)
+        }
+    };
+    let mut h = Sha256::new();
+    h.update(Sha256::digest(&bytes));
+    h.update(job.canonical().as_bytes());
+    h.update(model_sha.as_bytes());
+    let key: [u8; 32] = h.finalize().into();
+    let etag = etag_of(&key);
+    if matches_etag(headers, &etag) {
+        let mut r = StatusCode::NOT_MODIFIED.into_response();
+        if let Ok(v) = HeaderValue::from_str(&etag) {
+            r.headers_mut().insert(header::ETAG, v);
+        }
+        return Ok(r);
+    }
+    if let Some(f) = state.cache.get(&key) {
+        state.metrics.cache_hits.inc();
+        return Ok(respond(&f, &etag, true));
+    }
+    state.metrics.cache_misses.inc();
+
+    let too_late = || {
+        state.metrics.rejected.inc();
+        Problem::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "deadline",
+            "Render deadline exceeded",
+            format!(
+                "not finished within {} ms; retry later",
+                state.config.deadline_ms
+            ),
+        )
+        .retry_after(2)
+    };
+    let permit = match tokio::time::timeout_at(
+        deadline.into(),
+        state.queue.acquire(&state.metrics.queue_depth),
+    )
+    .await
+    {
+        Ok(Ok(p)) => p,
+        Ok(Err(p)) => {
+            state.metrics.rejected.inc();
+            return Err(p);
+        }
+        Err(_) => return Err(too_late()),
+    };
+    let st = state.clone();
+    let task = tokio::task::spawn_blocking(move || {
+        // The permit lives as long as the work, even if the client gave up.
+        let _permit = permit;
+        st.metrics.renders_in_flight.inc();
+        let out = run_blocking(&st, &name, &bytes, &job, mode, &model_id);
+        st.metrics.renders_in_flight.dec();
+        out
+    });
+    let finished = match tokio::time::timeout_at(deadline.into(), task).await {
+        Ok(Ok(r)) => r?,
+        Ok(Err(join)) => {
+            return Err(Problem::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "internal",
+                "Render failed",
+                format!("render task failed: {join}"),
+            ));
+        }
+        Err(_) => return Err(too_late()),
+    };
+    let finished = Finished {
+        render_ms: t0.elapsed().as_secs_f64() * 1e3,
+        ..finished
+    };
+    state.cache.put(key, finished.clone());
+    Ok(respond(&finished, &etag, false))
+}
+
+fn run_blocking(
+    st: &Shared,
+    name: &str,
+    bytes: &[u8],
+    job: &Job,
+    mode: SketchMode,
+    model_id: &str,
+) -> Result<Finished, Problem> {
+    let limits = LoadLimits {
+        max_bytes: st.config.max_structure_bytes,
+        max_atoms: st.config.max_atoms,
+        max_frames: st.config.max_frames,
+    };
+    let t = Instant::now();
+    let structure = Structure::from_bytes(bytes, name, &job.filters, &limits)?;
+    st.metrics.stage("load", t.elapsed().as_secs_f64());
+    let (image, scene) = match job.output {
+        Output::Render => {
+            let req = RenderRequest {
+                style: &job.style,
+                size: job.size,
+                viewport: job.viewport,
+                frame: job.frame,
+                colorize: job.colorize,
+            };
+            let out = pipeline::render(&structure, &st.models, &req)?;
+            st.metrics.stage("sketch", out.timings.sketch);
+            st.metrics.stage("inference", out.timings.inference);
+            if job.colorize.is_some() {
+                st.metrics.stage("colorize", out.timings.colorize);
+            }
+            (out.image, out.sketched.scene)
+        }
+        Output::Sketch => {
+            let t = Instant::now();
+            let s = pipeline::sketch(&structure, job.frame, &job.viewport, job.size, mode, false)?;
+            st.metrics.stage("sketch", t.elapsed().as_secs_f64());
+            (s.sketch.full, s.scene)
+        }
+    };
+    let t = Instant::now();
+    let png = crate::encode::png(&image)?;
+    st.metrics.stage("encode", t.elapsed().as_secs_f64());
+    Ok(Finished {
+        png: Bytes::from(png),
+        model_id: model_id.to_string(),
+        atoms_drawn: scene.atoms.len(),
+        atoms_off_canvas: scene.atoms_off_canvas,
+        viewport: scene.viewport.to_json(),
+        render_ms: 0.0,
+    })
+}

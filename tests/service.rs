@@ -1,0 +1,540 @@
+//! The HTTP service as a real process over real HTTP: renders from upload,
+//! inline text, PDB ID through a local mirror, GET; every error status
+//! with its problem+json body; ETag/304; metrics; the queue rejecting when
+//! full; SIGTERM with a render in flight; schemathesis against the spec.
+
+mod common;
+
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::routing::get;
+
+struct Server {
+    child: Child,
+    base: String,
+}
+
+impl Server {
+    async fn start(extra: &[&str]) -> Server {
+        prot2prot::server::fetch::install_tls_provider();
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        let models = common::test_models();
+        let mut child = Command::new(common::bin())
+            .arg("serve")
+            .args(["--bind", &format!("127.0.0.1:{port}")])
+            .args(["--models", models.to_str().unwrap()])
+            .args(extra)
+            .current_dir(common::root())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let base = format!("http://127.0.0.1:{port}");
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(30) {
+            if let Ok(r) = reqwest::get(format!("{base}/healthz")).await {
+                if r.status() == 200 {
+                    return Server { child, base };
+                }
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+        panic!("server did not come up on {base}");
+    }
+
+    fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A local structure mirror serving ../shared/structures: `/ok/...` files,
+/// `/slow/...` after 3 s, `/garbage/...` not a structure. Counts requests.
+async fn mirror() -> (String, Arc<AtomicUsize>) {
+    prot2prot::server::fetch::install_tls_provider();
+    let hits = Arc::new(AtomicUsize::new(0));
+    async fn ok(State(h): State<Arc<AtomicUsize>>, Path(p): Path<String>) -> (StatusCode, Vec<u8>) {
+        h.fetch_add(1, Ordering::SeqCst);
+        // Let concurrent requests pile up on the same download.
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        match std::fs::read(common::structure(&p)) {
+            Ok(b) if !p.contains("..") => (StatusCode::OK, b),
+            _ => (StatusCode::NOT_FOUND, b"no such entry".to_vec()),
+        }
+    }
+    async fn slow(Path(p): Path<String>) -> Vec<u8> {
+        tokio::time::sleep(Duration::from_secs(3)).await;
+        std::fs::read(common::structure(&p)).unwrap_or_default()
+    }
+    async fn garbage() -> &'static str {
+        "<html><body>Service temporarily unavailable</body></html>"
+    }
+    let app = axum::Router::new()
+        .route("/ok/{*p}", get(ok))
+        .route("/slow/{*p}", get(slow))
+        .route("/garbage/{*p}", get(garbage))
+        .with_state(hits.clone());
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    (format!("http://{addr}"), hits)
+}
+
+async fn problem(r: reqwest::Response, status: u16) -> serde_json::Value {
+    assert_eq!(r.status().as_u16(), status, "{:?}", r.headers());
+    assert_eq!(
+        r.headers()["content-type"],
+        "application/problem+json",
+        "status {status}"
+    );
+    let body: serde_json::Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_eq!(body["status"], status);
+    assert!(body["title"].as_str().is_some_and(|t| !t.is_empty()));
+    assert!(
+        body["detail"].as_str().is_some_and(|t| t.len() > 10),
+        "{body}"
+    );
+    body
+}
+
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    image::load_from_memory(bytes)
+        .unwrap()
+        .to_rgb8()
+        .dimensions()
+}
+
+#[tokio::test]
+async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
+    let (mirror, hits) = mirror().await;
+    let cache = tempfile::tempdir().unwrap();
+    let template = format!("{mirror}/ok/train/{{id_lower}}.cif.gz");
+    let s = Server::start(&[
+        "--pdb-mirror",
+        &template,
+        "--fetch-cache",
+        cache.path().to_str().unwrap(),
+    ])
+    .await;
+    let c = reqwest::Client::new();
+
+    // Multipart upload with options.
+    let pdb = std::fs::read(common::structure("examples/5iy4.pdb")).unwrap();
+    let form = reqwest::multipart::Form::new()
+        .part(
+            "structure",
+            reqwest::multipart::Part::bytes(pdb.clone()).file_name("5iy4.pdb"),
+        )
+        .text(
+            "options",
+            r##"{"style": "test", "size": 256, "viewport": {"fit": true}, "color": "#33aa55"}"##,
+        );
+    let r = c
+        .post(s.url("/v1/render"))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let h = r.headers().clone();
+    assert_eq!(h["content-type"], "image/png");
+    assert_eq!(h["x-model-id"], "test-unet");
+    assert_eq!(h["x-atom-count"], "6099");
+    let vp = h["x-viewport"].to_str().unwrap();
+    assert!(
+        prot2prot::viewport::Viewport::parse(vp).is_ok() && !vp.contains("fit"),
+        "{vp}"
+    );
+    assert!(
+        h["x-render-time-ms"]
+            .to_str()
+            .unwrap()
+            .parse::<f64>()
+            .unwrap()
+            > 0.0
+    );
+    assert!(h["etag"].to_str().unwrap().starts_with('"'));
+    assert_eq!(png_size(&r.bytes().await.unwrap()), (256, 256));
+
+    // Inline text in JSON; sketch output needs no model.
+    let body = serde_json::json!({"structure": String::from_utf8_lossy(&pdb), "output": "sketch", "size": 200});
+    let r = c
+        .post(s.url("/v1/render"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["x-model-id"], "sketch");
+    assert_eq!(png_size(&r.bytes().await.unwrap()), (200, 200));
+
+    // By ID through the mirror: four concurrent requests, one download.
+    let get = s.url("/v1/render?pdb_id=1BD2&style=test&size=256&viewport=%7B%22fit%22%3Atrue%7D");
+    let reqs = (0..4).map(|_| c.get(&get).send());
+    let rs = futures_util::future::join_all(reqs).await;
+    for r in rs {
+        assert_eq!(r.unwrap().status(), 200);
+    }
+    assert_eq!(
+        hits.load(Ordering::SeqCst),
+        1,
+        "one download for concurrent requests"
+    );
+    assert!(cache.path().join("1BD2.cif.gz").is_file(), "cached on disk");
+    let r = c.get(&get).send().await.unwrap();
+    assert_eq!(r.headers()["x-cache"], "hit");
+    let etag = r.headers()["etag"].clone();
+    let r = c
+        .get(&get)
+        .header("if-none-match", etag.clone())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 304);
+    assert_eq!(r.headers()["etag"], etag);
+    // JSON body by ID gives the same image and ETag.
+    let r = c
+        .post(s.url("/v1/render"))
+        .json(&serde_json::json!({"pdb_id": "1bd2", "style": "test", "size": 256, "viewport": "{\"fit\":true}"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.headers()["etag"], etag);
+
+    // Styles, readiness, OpenAPI.
+    let st: serde_json::Value = serde_json::from_slice(
+        &c.get(s.url("/v1/styles"))
+            .send()
+            .await
+            .unwrap()
+            .bytes()
+            .await
+            .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(st["styles"][0]["style"], "test");
+    assert_eq!(c.get(s.url("/readyz")).send().await.unwrap().status(), 200);
+    let spec = c
+        .get(s.url("/openapi.yaml"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(spec.starts_with("openapi: 3.1.0"));
+
+    // Metrics moved.
+    let m = c
+        .get(s.url("/metrics"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let value = |prefix: &str| -> f64 {
+        m.lines()
+            .find(|l| l.starts_with(prefix))
+            .and_then(|l| l.rsplit(' ').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{prefix} missing in metrics:\n{m}"))
+    };
+    assert!(value("prot2prot_http_requests_total{route=\"/v1/render\",status=\"200\"}") >= 7.0);
+    assert_eq!(
+        value("prot2prot_http_requests_total{route=\"/v1/render\",status=\"304\"}"),
+        1.0
+    );
+    assert!(value("prot2prot_png_cache_hits_total") >= 2.0);
+    assert!(value("prot2prot_render_stage_duration_seconds_count{stage=\"inference\"}") >= 2.0);
+    assert!(value("prot2prot_render_stage_duration_seconds_count{stage=\"colorize\"}") >= 1.0);
+    assert!(value("prot2prot_structure_fetches_total{result=\"mirror\"}") >= 1.0);
+    assert!(m.contains("prot2prot_render_queue_depth"));
+}
+
+#[tokio::test]
+async fn every_error_status_is_problem_json() {
+    let (mirror, _) = mirror().await;
+    let cache = tempfile::tempdir().unwrap();
+    let ok = format!("{mirror}/ok/train/{{id_lower}}.cif.gz");
+    let s = Server::start(&[
+        "--pdb-mirror",
+        &ok,
+        "--fetch-cache",
+        cache.path().to_str().unwrap(),
+        "--max-body-bytes",
+        "200000",
+    ])
+    .await;
+    let c = reqwest::Client::new();
+    let post = |v: serde_json::Value| c.post(s.url("/v1/render")).json(&v).send();
+
+    // 400: unreadable structure, malformed JSON, missing source.
+    problem(
+        post(serde_json::json!({"structure": "hello world", "style": "test", "size": 256}))
+            .await
+            .unwrap(),
+        400,
+    )
+    .await;
+    let r = c
+        .post(s.url("/v1/render"))
+        .header("content-type", "application/json")
+        .body("{")
+        .send()
+        .await
+        .unwrap();
+    problem(r, 400).await;
+    problem(
+        post(serde_json::json!({"style": "test"})).await.unwrap(),
+        400,
+    )
+    .await;
+    // 404: unknown ID at the mirror; unknown endpoint.
+    let b = problem(
+        c.get(s.url("/v1/render?pdb_id=9ZZZ&style=test&size=256"))
+            .send()
+            .await
+            .unwrap(),
+        404,
+    )
+    .await;
+    assert!(b["detail"].as_str().unwrap().contains("9ZZZ"));
+    problem(c.get(s.url("/v2/nothing")).send().await.unwrap(), 404).await;
+    // 413: body over the limit.
+    let big = std::fs::read(common::structure("examples/5iy4.pdb")).unwrap();
+    let form =
+        reqwest::multipart::Form::new().part("structure", reqwest::multipart::Part::bytes(big));
+    problem(
+        c.post(s.url("/v1/render"))
+            .multipart(form)
+            .send()
+            .await
+            .unwrap(),
+        413,
+    )
+    .await;
+    // 415: wrong media type.
+    let r = c
+        .post(s.url("/v1/render"))
+        .header("content-type", "text/plain")
+        .body("ATOM")
+        .send()
+        .await
+        .unwrap();
+    problem(r, 415).await;
+    // 422: invalid options of every kind, and IDs that are not IDs.
+    for q in [
+        "pdb_id=../../etc/passwd",
+        "pdb_id=http%3A%2F%2Fevil%2F1abc",
+        "pdb_id=1BD2&style=nope",
+        "pdb_id=1BD2&style=test&size=100",
+        "pdb_id=1BD2&style=test&size=256&viewport=%7B%22dist%22%3A0%7D",
+        "pdb_id=1BD2&style=test&size=256&viewport=%7B%22rotation%22%3A%5B%5B2%2C0%2C0%5D%2C%5B0%2C1%2C0%5D%2C%5B0%2C0%2C1%5D%5D%7D",
+        "pdb_id=1BD2&style=test&size=256&color=red",
+        "pdb_id=1BD2&style=test&size=256&color_strength=0.4",
+        "pdb_id=1BD2&style=test&size=256&frame=7",
+        "pdb_id=1BD2&bogus=1",
+    ] {
+        let b = problem(
+            c.get(s.url(&format!("/v1/render?{q}")))
+                .send()
+                .await
+                .unwrap(),
+            422,
+        )
+        .await;
+        assert_eq!(b["type"], "/problems/invalid-options", "{q}: {b}");
+    }
+    // 502: a mirror that is down, slow, or returns garbage.
+    for (template, extra) in [
+        ("http://127.0.0.1:9/{id}.cif.gz".to_string(), None),
+        (
+            format!("{mirror}/slow/train/{{id_lower}}.cif.gz"),
+            Some("1000"),
+        ),
+        (format!("{mirror}/garbage/train/{{id_lower}}.cif.gz"), None),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut args = vec![
+            "--pdb-mirror",
+            &template,
+            "--fetch-cache",
+            dir.path().to_str().unwrap(),
+        ];
+        if let Some(ms) = extra {
+            args.extend(["--fetch-timeout-ms", ms]);
+        }
+        let bad = Server::start(&args).await;
+        let r = c
+            .get(bad.url("/v1/render?pdb_id=1BD2&style=test&size=256"))
+            .send()
+            .await
+            .unwrap();
+        assert!(r.headers().contains_key("retry-after"));
+        problem(r, 502).await;
+        assert!(
+            !dir.path().join("1BD2.cif.gz").exists(),
+            "a failed fetch is not cached"
+        );
+    }
+}
+
+#[tokio::test]
+async fn offline_mode_serves_only_the_cache() {
+    let cache = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        common::structure("train/1bd2.cif.gz"),
+        cache.path().join("1BD2.cif.gz"),
+    )
+    .unwrap();
+    let s = Server::start(&["--offline", "--fetch-cache", cache.path().to_str().unwrap()]).await;
+    let c = reqwest::Client::new();
+    let r = c
+        .get(s.url("/v1/render?pdb_id=1bd2&style=test&size=256"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let b = problem(
+        c.get(s.url("/v1/render?pdb_id=5IY4&style=test&size=256"))
+            .send()
+            .await
+            .unwrap(),
+        404,
+    )
+    .await;
+    assert!(b["detail"].as_str().unwrap().contains("offline"), "{b}");
+}
+
+#[tokio::test]
+async fn a_full_queue_rejects_fast_with_retry_after() {
+    let s = Server::start(&["--render-workers", "1", "--queue", "0"]).await;
+    let c = reqwest::Client::new();
+    let text =
+        String::from_utf8(std::fs::read(common::structure("examples/5iy4.pdb")).unwrap()).unwrap();
+    // Distinct requests (no cache hits), each heavy enough to overlap.
+    let reqs = (0..6).map(|i| {
+        c.post(s.url("/v1/render"))
+            .json(&serde_json::json!({
+                "structure": text, "style": "test", "size": 1024,
+                "color": "#ff0000", "color_blend": 24,
+                "viewport": {"euler": {"x": i * 10}},
+            }))
+            .send()
+    });
+    let rs = futures_util::future::join_all(reqs).await;
+    let mut ok = 0;
+    let mut rejected = 0;
+    for r in rs {
+        let r = r.unwrap();
+        match r.status().as_u16() {
+            200 => ok += 1,
+            503 => {
+                assert!(r.headers().contains_key("retry-after"));
+                let b = problem(r, 503).await;
+                assert_eq!(b["type"], "/problems/queue-full");
+                rejected += 1;
+            }
+            other => panic!("unexpected status {other}"),
+        }
+    }
+    assert!(ok >= 1 && rejected >= 1, "ok {ok}, rejected {rejected}");
+}
+
+#[tokio::test]
+async fn sigterm_finishes_the_render_in_flight_then_exits() {
+    let mut s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
+    let text =
+        String::from_utf8(std::fs::read(common::structure("examples/5iy4.pdb")).unwrap()).unwrap();
+    let req = c
+        .post(s.url("/v1/render"))
+        .json(&serde_json::json!({
+            "structure": text, "style": "test", "size": 1024,
+            "color": "#ff0000", "color_blend": 32,
+        }))
+        .send();
+    let pending = tokio::spawn(req);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let pid = s.child.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let r = pending.await.unwrap().unwrap();
+    assert_eq!(r.status(), 200, "the in-flight render completes");
+    assert_eq!(png_size(&r.bytes().await.unwrap()), (1024, 1024));
+    let t = Instant::now();
+    loop {
+        if let Some(status) = s.child.try_wait().unwrap() {
+            assert!(status.success(), "{status}");
+            break;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(10),
+            "did not exit after SIGTERM"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert!(
+        reqwest::get(s.url("/healthz")).await.is_err(),
+        "stopped accepting"
+    );
+}
+
+/// Schemathesis (PyPI) checks the responses against openapi.yaml, bounded
+/// in examples and time.
+#[tokio::test]
+async fn responses_match_the_openapi_spec() {
+    let (mirror, _) = mirror().await;
+    let cache = tempfile::tempdir().unwrap();
+    let template = format!("{mirror}/ok/train/{{id_lower}}.cif.gz");
+    let s = Server::start(&[
+        "--pdb-mirror",
+        &template,
+        "--fetch-cache",
+        cache.path().to_str().unwrap(),
+    ])
+    .await;
+    let st = common::root().join(".venv/bin/schemathesis");
+    let out = tokio::process::Command::new(st)
+        .arg("run")
+        .arg(common::root().join("openapi.yaml"))
+        .args(["--url", &s.base])
+        .args(["--max-examples", "15", "--checks", "not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance,response_headers_conformance"])
+        .args(["--request-timeout", "20", "--max-response-time", "20"])
+        .args(["--seed", "1", "--no-color"])
+        .env("SCHEMATHESIS_HOOKS", "")
+        .output();
+    let out = tokio::time::timeout(Duration::from_secs(300), out)
+        .await
+        .expect("schemathesis finished within 5 minutes")
+        .expect("schemathesis runs (make setup installs it)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "schemathesis found problems:\n{text}");
+}
