@@ -6,11 +6,13 @@
 //!
 //! Two modes, versioned so a model is never fed a sketch it was not trained
 //! on:
-//! - `Precise` (this project's models): sub-pixel centres and radii, and the
-//!   gradient's depth offsets in Å (vdw·√(1−f²)), so the drawing matches the
-//!   3D scene to a fraction of a pixel and does not change with image size.
+//! - `Precise` (this project's models): sub-pixel centres and radii, the
+//!   gradient's depth offsets in Å (vdw·√(1−f²)) and the outline drawn just
+//!   inside the disc, so the drawing matches the 3D scene (its footprint is
+//!   exactly the projected atoms) and does not change with image size.
 //! - `Compat` (the original's quirks): centres truncated to integers, disc
-//!   radii floored, depth offsets taken in pixels. For original-style models.
+//!   radii floored, depth offsets taken in pixels, the outline stroked on
+//!   the disc edge. For original-style models.
 
 use image::RgbImage;
 use rayon::prelude::*;
@@ -78,6 +80,10 @@ struct Disc {
     /// Colours of the three discs (same R/G, blue per depth step).
     c: [[f32; 3]; 3],
     grey: f32,
+    /// Outline inside the disc (precise: the atom's footprint is exactly
+    /// its disc) or centred on its edge (compat: the canvas stroke, which
+    /// reaches half a pixel past the atom).
+    inner_outline: bool,
 }
 
 fn quantize(v: f32) -> f32 {
@@ -140,6 +146,7 @@ fn disc(a: &Projected, d_max: f32, mode: SketchMode) -> Disc {
         r,
         c,
         grey: quantize(a.d * scale),
+        inner_outline: mode == SketchMode::Precise,
     }
 }
 
@@ -302,13 +309,23 @@ impl Disc {
     #[inline(always)]
     fn layers(&self, dist: f32) -> ([f32; 3], f32) {
         let r = &self.r;
-        let a3 = cov(r[0], dist);
-        let ring = cov(r[0] + 0.5, dist) - cov(r[0] - 0.5, dist);
-        let mut a = a3 + (1.0 - a3) * ring;
         let mut p = [0.0f32; 3];
-        for k in 0..3 {
-            p[k] = self.c[0][k] * a3;
-            p[k] += (self.grey - p[k]) * ring;
+        let mut a;
+        if self.inner_outline {
+            // Outline in [r − 1, r]: it shares the disc's coverage.
+            let (inside, all) = (cov(r[0] - 1.0, dist), cov(r[0], dist));
+            for k in 0..3 {
+                p[k] = self.c[0][k] * inside + self.grey * (all - inside);
+            }
+            a = all;
+        } else {
+            let a3 = cov(r[0], dist);
+            let ring = cov(r[0] + 0.5, dist) - cov(r[0] - 0.5, dist);
+            a = a3 + (1.0 - a3) * ring;
+            for k in 0..3 {
+                p[k] = self.c[0][k] * a3;
+                p[k] += (self.grey - p[k]) * ring;
+            }
         }
         // Near the rim the inner discs are absent, except on small atoms.
         if dist < r[1] + 0.5 {
@@ -457,7 +474,13 @@ fn for_open(
 /// Paints one atom's part within the current band.
 fn draw_disc(d: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
     let width = full.width;
-    let outer = d.r[0] + 1.0;
+    // Extent of the footprint, and the radius inside which the atom is
+    // opaque with no outline.
+    let (outer, solid) = if d.inner_outline {
+        (d.r[0] + 0.5, d.r[0] - 1.5)
+    } else {
+        (d.r[0] + 1.0, d.r[0] - 1.0)
+    };
     let band_end = full.y0 + full.rows;
     let y0 = floor_clamped(d.cy - outer, band_end).max(full.y0);
     let y1 = ceil_clamped(d.cy + outer, band_end).max(full.y0);
@@ -468,8 +491,6 @@ fn draw_disc(d: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
         return;
     }
     let outer2 = outer * outer;
-    // Inside r3 − 1 the atom is opaque and the outline absent.
-    let solid = d.r[0] - 1.0;
     let solid2 = if solid > 0.0 { solid * solid } else { -1.0 };
     let sq = |v: f32| if v > 0.0 { v * v } else { -1.0 };
     let bands = [
@@ -569,9 +590,11 @@ mod tests {
         assert_eq!(px(img, 518, 512), [255, 255, 253]);
         // 9.5 px right: the outer disc only.
         assert_eq!(px(img, 521, 512), [255, 255, 255]);
-        // Pixel centre at (524.5, 512.5), 12.51 px out: the disc covers 0,
-        // the outline (grey 255) 12.5 − 12.51 + 0.5 = 0.49 → 124.95 → 125.
-        assert_eq!(px(img, 524, 512), [125, 125, 125]);
+        // Pixel centre at (523.5, 512.5), 11.51 px out: within the outline
+        // [11, 12] (grey 255), covered 12 − 11.51 + 0.5 = 0.989 → 252.2.
+        assert_eq!(px(img, 523, 512), [252, 252, 252]);
+        // 12.51 px out: outside the atom; the outline stays inside.
+        assert_eq!(px(img, 524, 512), [0, 0, 0]);
         // Far outside: background.
         assert_eq!(px(img, 530, 512), [0, 0, 0]);
         assert_eq!(px(img, 0, 0), [0, 0, 0]);
@@ -583,6 +606,11 @@ mod tests {
         // Symmetric about the centre (centre at a pixel corner).
         assert_eq!(px(img, 500, 512), px(img, 523, 512));
         assert_eq!(px(img, 512, 500), px(img, 512, 523));
+        // The footprint is the disc: the simple sketch (no outline) and the
+        // full sketch cover the same pixels.
+        for (a, b) in img.pixels().zip(simple.pixels()) {
+            assert_eq!(a.0 == [0, 0, 0], b.0 == [0, 0, 0]);
+        }
     }
 
     /// An oxygen in front of a carbon: where they overlap the oxygen wins,
