@@ -168,78 +168,52 @@ fn verify_passes_and_refuses_tampered_models() {
     );
 }
 
+/// Runs the CLI expecting failure with `code` and `needle` on stderr.
+fn fails(args: &[&str], code: i32, needle: &str) {
+    let o = run(args);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {}", stderr(&o));
+    assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+}
+
 #[test]
 fn clear_errors_and_exit_codes() {
     let example = common::structure("examples/5iy4.pdb");
     let ex = example.to_str().unwrap();
+    let models = common::test_models();
+    let m = models.to_str().unwrap();
+    let out = "/tmp/prot2prot-never.png";
     // The product manifest may be empty until models are trained; then
     // render says so. With models, an unknown style is refused by name.
-    let o = run(&[
-        "render",
-        ex,
-        "--style",
-        "no_such_style",
-        "--out",
-        "/tmp/never.png",
-    ]);
+    let o = run(&["render", ex, "--style", "no_such_style", "--out", out]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
         e.contains("no product model") || e.contains("unknown style"),
         "{e}"
     );
-    let models = common::test_models();
-    let o = run(&[
-        "render",
-        ex,
-        "--models",
-        models.to_str().unwrap(),
-        "--style",
-        "test",
-        "--size",
-        "100",
-        "--out",
-        "/tmp/never.png",
-    ]);
-    assert_eq!(o.status.code(), Some(4));
-    assert!(stderr(&o).contains("available sizes"), "{}", stderr(&o));
+    let render = |extra: &[&'static str]| {
+        let mut v = vec!["render", ex, "--models", m, "--style", "test", "--out", out];
+        v.extend_from_slice(extra);
+        v
+    };
+    fails(&render(&["--size", "100"]), 4, "available sizes");
+    fails(&render(&["--color", "red"]), 3, "hex colour");
     // Bad viewport: measured deviation in the message, exit code 3.
-    let o = run(&[
-        "sketch",
-        ex,
-        "--viewport",
-        r#"{"rotation":[[2,0,0],[0,1,0],[0,0,1]]}"#,
-        "--out",
-        "/tmp/never.png",
-    ]);
-    assert_eq!(o.status.code(), Some(3));
-    assert!(stderr(&o).contains("RᵀR"), "{}", stderr(&o));
-    // Unreadable structure.
-    let o = run(&["sketch", "Cargo.toml", "--out", "/tmp/never.png"]);
-    assert_eq!(o.status.code(), Some(3));
-    assert!(stderr(&o).contains("not a PDB or mmCIF"), "{}", stderr(&o));
-    // Bad colour.
-    let o = run(&[
-        "render",
-        ex,
-        "--models",
-        models.to_str().unwrap(),
-        "--style",
-        "test",
-        "--color",
-        "red",
-        "--out",
-        "/tmp/never.png",
-    ]);
-    assert_eq!(o.status.code(), Some(3));
-    assert!(stderr(&o).contains("hex colour"), "{}", stderr(&o));
-    // Frame out of range.
-    let o = run(&["sketch", ex, "--frame", "3", "--out", "/tmp/never.png"]);
-    assert_eq!(o.status.code(), Some(3));
-    assert!(stderr(&o).contains("frame 3"), "{}", stderr(&o));
+    let bad_rotation = r#"{"rotation":[[2,0,0],[0,1,0],[0,0,1]]}"#;
+    fails(
+        &["sketch", ex, "--viewport", bad_rotation, "--out", out],
+        3,
+        "RᵀR",
+    );
+    fails(
+        &["sketch", "Cargo.toml", "--out", out],
+        3,
+        "not a PDB or mmCIF",
+    );
+    fails(&["sketch", ex, "--frame", "3", "--out", out], 3, "frame 3");
     // Usage errors are clap's exit code 2.
     assert_eq!(run(&["render"]).status.code(), Some(2));
-    assert!(!std::path::Path::new("/tmp/never.png").exists());
+    assert!(!std::path::Path::new(out).exists());
 }
 
 #[test]
