@@ -11,7 +11,7 @@ TEST_MODEL := target/test-model
 
 export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
 
-.PHONY: setup build run test test-model lint bench clean
+.PHONY: setup build run test test-model test-training lint bench clean
 
 # Python environment: the ONNX Runtime shared library (PyPI wheel) that the
 # Rust crate loads at run time, and the reference-check tooling.
@@ -47,6 +47,16 @@ lint:
 test: setup lint test-model
 	cargo test --locked --release
 	$(BIN) verify --models $(TEST_MODEL)
+	$(MAKE) test-training
+
+# The Blender teacher: silhouette agreement with the sketch, white
+# background, determinism (training/README.md).
+training/.venv/.installed: training/requirements.txt training/setup.sh
+	training/setup.sh
+	touch $@
+
+test-training: build training/.venv/.installed
+	training/.venv/bin/python -m pytest -q training/tests
 
 bench: setup
 	cargo bench --locked --bench sketch
