@@ -11,7 +11,7 @@ TEST_MODEL := target/test-model
 
 export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
 
-.PHONY: setup build run test test-model test-training lint bench clean
+.PHONY: setup build run test test-model test-training dataset lint bench clean
 
 # Python environment: the ONNX Runtime shared library (PyPI wheel) that the
 # Rust crate loads at run time, and the reference-check tooling.
@@ -39,6 +39,13 @@ test-model: build
 	$(BIN) sketch $(EXAMPLE) --size 128 --viewport '{"fit": true, "euler": {"x": 20, "y": -30}}' \
 		--out $(TEST_MODEL)/golden-source.png
 	$(VPY) tests/reference/build_test_model.py --out $(TEST_MODEL) --golden-input $(TEST_MODEL)/golden-source.png
+
+# The paired training set (sketch + three teacher renders per view, 512²)
+# under ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
+# run it in the background (training/README.md).
+dataset: build training/.venv/.installed
+	training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100 --nice 15
+	training/.venv/bin/python training/dataset/make_dataset.py --split train --views 1000 --nice 15
 
 lint:
 	cargo fmt --all -- --check
