@@ -1,0 +1,242 @@
+"""Dataset access shared by train.py, export.py and evaluate.py.
+
+Reads the layout written by training/dataset/make_dataset.py:
+
+    <data-dir>/<split>/<source-size>/views/NNNNNN/{sketch.png, <style>.png, scene.json, meta.json}
+
+and returns uint8 arrays [N, S, S, 3] of sketches and teacher renders at the
+training size S, cached as .npy files so later runs start at once.
+
+Sizes below the source size: the teacher render is downscaled (PIL LANCZOS,
+like the paper's ImageMagick step), but the sketch is *re-drawn* at S by the
+prot2prot CLI from the view's scene JSON. A downscaled 512² sketch is not the
+sketch the CLI draws at 256² (its 1 px outlines become 0.5 px, the edge ramps
+blur): on 5IY4 the two differ by 6 grey levels on average and by 70 at the
+99th percentile, a train/inference mismatch. The re-drawn sketch equals the
+CLI's native 256² sketch (checked: 0.01 % of pixels differ, by depth ties).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent.parent
+DEFAULT_DATA_DIR = Path(os.environ.get("PROT2PROT_DATA", Path.home() / ".cache" / "prot2prot" / "dataset"))
+DEFAULT_CACHE_DIR = Path.home() / ".cache" / "prot2prot" / "pix2pix-cache"
+DEFAULT_BIN = REPO / "target" / "release" / "prot2prot"
+STYLES = ("simple_surf", "chalk", "chalk_shadow")
+CACHE_VERSION = "p2p-cache-1"
+
+# Distance buckets (Å, the viewport's camera distance) for evaluation.
+BUCKETS = (("close", 0.0, 100.0), ("mid", 100.0, 250.0), ("far", 250.0, math.inf))
+
+
+class DataError(Exception):
+    """A dataset problem the user must fix (missing files, wrong layout)."""
+
+
+@dataclass
+class View:
+    id: str
+    dir: Path
+    meta: dict
+
+    @property
+    def dist(self) -> float:
+        return float(self.meta["viewport"]["dist"])
+
+    @property
+    def bucket(self) -> str:
+        for name, lo, hi in BUCKETS:
+            if lo <= self.dist < hi:
+                return name
+        raise AssertionError(self.dist)
+
+
+def list_views(data_dir: Path, split: str, source_size: int, style: str) -> list[View]:
+    """Finished views (those with meta.json) that have a render in `style`, sorted by id."""
+    root = data_dir / split / str(source_size) / "views"
+    if not root.is_dir():
+        raise DataError(f"no views at {root} (build them with training/dataset/make_dataset.py)")
+    views = []
+    for d in sorted(p for p in root.iterdir() if p.is_dir()):
+        meta_path = d / "meta.json"
+        if not meta_path.is_file():
+            continue  # still being built
+        meta = json.loads(meta_path.read_text())
+        files = meta.get("files", {})
+        if style not in files or not (d / files[style]).is_file():
+            continue
+        if not (d / files.get("sketch", "sketch.png")).is_file():
+            raise DataError(f"{d}: meta.json lists no readable sketch")
+        views.append(View(d.name, d, meta))
+    if not views:
+        raise DataError(f"no finished views with a {style!r} render under {root}")
+    versions = {v.meta.get("sketch_version") for v in views}
+    if len(versions) != 1 or None in versions:
+        raise DataError(f"{root}: views disagree on sketch_version: {sorted(map(str, versions))}")
+    return views
+
+
+def sketch_version(views: list[View]) -> str:
+    return views[0].meta["sketch_version"]
+
+
+def _load_rgb(path: Path, size: int | None = None) -> np.ndarray:
+    img = Image.open(path).convert("RGB")
+    if size is not None and img.size != (size, size):
+        img = img.resize((size, size), Image.Resampling.LANCZOS)
+    return np.asarray(img, dtype=np.uint8)
+
+
+def scene_to_pdb(scene: dict, pdb_path: Path) -> dict:
+    """Writes the scene's camera-space atoms as a PDB and returns the viewport
+    that puts them back where they were: identity rotation, and pan/dist undo
+    the CLI's centring on the mean. The CLI's 15 Å push-back does not trigger
+    because the scene already satisfies it."""
+    atoms = scene["atoms"]
+    x, y, z = (np.asarray(atoms[k], dtype=np.float64) for k in ("x", "y", "z"))
+    elements = atoms["element"]
+    if not (len(x) == len(y) == len(z) == len(elements)) or len(x) == 0:
+        raise DataError("scene JSON has inconsistent or empty atom arrays")
+    lines = []
+    for i, (xi, yi, zi, el) in enumerate(zip(x, y, z, elements)):
+        el = el.strip().upper()
+        name = el if len(el) == 2 else " " + el
+        # Every atom is an ATOM of residue UNK, so no CLI filter (waters,
+        # hetero) can drop it; serial/residue numbers only need to be valid.
+        lines.append("ATOM  %5d %-4s UNK A%4d    %8.3f%8.3f%8.3f  1.00  0.00          %2s\n"
+                     % (i % 100000, name, (i // 10) % 10000, xi, yi, zi, el))
+    pdb_path.write_text("".join(lines) + "END\n")
+    return {"dist": float(z.mean()), "pan": {"x": float(x.mean()), "y": float(-y.mean())},
+            "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}
+
+
+def redraw_sketch(view: View, size: int, binary: Path, mode: str) -> np.ndarray:
+    """The sketch of `view` drawn natively at `size` by the CLI, from scene.json."""
+    scene_path = view.dir / view.meta.get("files", {}).get("scene", "scene.json")
+    if not scene_path.is_file():
+        raise DataError(f"{view.dir}: no scene.json, needed to re-draw the sketch at {size}² "
+                        "(or pass --sketch-resize downscale)")
+    if not binary.is_file():
+        raise DataError(f"prot2prot CLI not found at {binary} (cargo build --release, or pass --bin)")
+    scene = json.loads(scene_path.read_text())
+    with tempfile.TemporaryDirectory(prefix="p2p-redraw-") as tmp:
+        pdb = Path(tmp) / "scene.pdb"
+        out = Path(tmp) / "sketch.png"
+        vp = scene_to_pdb(scene, pdb)
+        cmd = [str(binary), "sketch", str(pdb), "--viewport", json.dumps(vp), "--size", str(size),
+               "--mode", mode, "--out", str(out), "--scene-out", str(Path(tmp) / "scene.json")]
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode != 0:
+            raise DataError(f"{view.dir}: re-drawing the sketch failed (rc {p.returncode}): {p.stderr.strip()[-400:]}")
+        drawn = json.loads((Path(tmp) / "scene.json").read_text())["atoms_drawn"]
+        if drawn != scene["atoms_drawn"]:
+            raise DataError(f"{view.dir}: re-drawn sketch has {drawn} atoms, the scene {scene['atoms_drawn']}")
+        return _load_rgb(out)
+
+
+def _cache_key(views: list[View], parts: list[str]) -> str:
+    h = hashlib.sha256(CACHE_VERSION.encode())
+    for p in parts:
+        h.update(p.encode())
+    for v in views:
+        for name in sorted(set(v.meta.get("files", {}).values())):
+            f = v.dir / name
+            if f.is_file():
+                st = f.stat()
+                h.update(f"{v.id}/{name}:{st.st_size}:{st.st_mtime_ns}".encode())
+    return h.hexdigest()[:16]
+
+
+def _cached(path: Path, build) -> np.ndarray:
+    if path.is_file():
+        return np.load(path, mmap_mode="r")
+    arr = build()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npy")
+    np.save(tmp, arr)
+    os.replace(tmp, path)  # atomic: an interrupted build never leaves a half cache
+    return np.load(path, mmap_mode="r")
+
+
+def load_arrays(views: list[View], split: str, source_size: int, size: int, style: str, *,
+                cache_dir: Path = DEFAULT_CACHE_DIR, sketch_resize: str = "native",
+                binary: Path = DEFAULT_BIN, progress=None) -> tuple[np.ndarray, np.ndarray]:
+    """(sketches, targets) as uint8 [N, size, size, 3], built once and cached."""
+    if size > source_size or size % 128:
+        raise DataError(f"--size {size} must be a multiple of 128 and at most the source size {source_size}")
+    if sketch_resize not in ("native", "downscale"):
+        raise DataError(f"unknown sketch resize mode {sketch_resize!r}")
+    mode = "compat" if sketch_version(views) == "p2p-compat-1" else "precise"
+    wrap = progress or (lambda it, **kw: it)
+    key_s = _cache_key(views, [split, str(source_size), str(size), "sketch", sketch_resize if size != source_size else ""])
+    key_t = _cache_key(views, [split, str(source_size), str(size), style])
+    base = cache_dir / f"{split}-{source_size}"
+
+    def build_sketches():
+        out = np.empty((len(views), size, size, 3), np.uint8)
+        for i, v in enumerate(wrap(views, desc=f"{split} sketches at {size}", unit="view")):
+            f = v.dir / v.meta["files"].get("sketch", "sketch.png")
+            if size == source_size:
+                out[i] = _load_rgb(f)
+            elif sketch_resize == "native":
+                out[i] = redraw_sketch(v, size, binary, mode)
+            else:
+                out[i] = _load_rgb(f, size)
+        return out
+
+    def build_targets():
+        out = np.empty((len(views), size, size, 3), np.uint8)
+        for i, v in enumerate(wrap(views, desc=f"{split} {style} at {size}", unit="view")):
+            out[i] = _load_rgb(v.dir / v.meta["files"][style], size)
+        return out
+
+    sketches = _cached(base / f"sketch-{size}-{key_s}.npy", build_sketches)
+    targets = _cached(base / f"{style}-{size}-{key_t}.npy", build_targets)
+    return sketches, targets
+
+
+def to_tensor_np(img: np.ndarray) -> np.ndarray:
+    """uint8 HWC (or NHWC) -> float32 NCHW, x/127.5 - 1 (the Rust pipeline's conversion)."""
+    a = img[None] if img.ndim == 3 else img
+    return (a.astype(np.float32) / np.float32(127.5) - np.float32(1.0)).transpose(0, 3, 1, 2).copy()
+
+
+def to_image_np(t: np.ndarray) -> np.ndarray:
+    """float32 NCHW [1,3,H,W] -> uint8 HWC, (y+1)*127.5 rounded half up, clamped (as in Rust)."""
+    y = np.floor((t[0].transpose(1, 2, 0).astype(np.float32) + 1.0) * 127.5 + 0.5)
+    return np.clip(np.nan_to_num(y, nan=0.0), 0, 255).astype(np.uint8)
+
+
+def is_nucleic(view: View) -> bool:
+    """Heuristic: nucleic acids carry one P per nucleotide (~3-5 % of atoms);
+    proteins with phosphorylated residues or ligands stay far below 1 %."""
+    scene_path = view.dir / view.meta.get("files", {}).get("scene", "scene.json")
+    if not scene_path.is_file():
+        return False
+    el = json.loads(scene_path.read_text())["atoms"]["element"]
+    return len(el) > 0 and sum(e.upper() == "P" for e in el) / len(el) >= 0.01
+
+
+def git_commit() -> str | None:
+    try:
+        p = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
+        if p.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return p.stdout.strip() + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return None

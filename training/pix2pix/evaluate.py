@@ -1,0 +1,225 @@
+#!/usr/bin/env python3
+"""Evaluate an exported generator on held-out structures.
+
+    training/pix2pix/.venv/bin/python training/pix2pix/evaluate.py \
+        --manifest /tmp/models/manifest.json --id chalk-512 --write-quality
+
+Runs the ONNX model with Python onnxruntime on every view of the held-out
+split (`test`, structures listed in training/dataset/holdout.txt), converts
+the output to bytes exactly as the Rust CLI does, and compares it with the
+teacher render: SSIM and PSNR (scikit-image, data_range 255, channels last),
+overall, by camera distance (close < 100 Å <= mid < 250 Å <= far) and for
+nucleic-acid views. Also times inference at 256/512/1024 (median of
+--timing-runs runs after one warm-up).
+
+Writes <out-dir>/report.json and <out-dir>/contact_sheet.png
+(sketch | teacher | model | |model - teacher| x2, one row per chosen view:
+the closest, the farthest, a nucleic acid if present, the median distance).
+--write-quality stores the summary in the manifest entry's `quality`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import onnxruntime as ort
+from PIL import Image, ImageDraw
+from skimage.metrics import peak_signal_noise_ratio, structural_similarity
+from tqdm import tqdm
+
+import data as D
+
+PSNR_CAP = 100.0  # identical images have infinite PSNR, which JSON cannot hold
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ap.add_argument("--manifest", type=Path, help="manifest.json holding the model")
+    ap.add_argument("--id", help="model id in --manifest")
+    ap.add_argument("--model", type=Path, help="ONNX file (instead of --manifest/--id; needs --style and --size)")
+    ap.add_argument("--style", choices=D.STYLES)
+    ap.add_argument("--size", type=int, help="evaluation size (default: the model's first size)")
+    ap.add_argument("--data-dir", type=Path, default=D.DEFAULT_DATA_DIR)
+    ap.add_argument("--split", default="test")
+    ap.add_argument("--source-size", type=int, default=512)
+    ap.add_argument("--cache-dir", type=Path, default=D.DEFAULT_CACHE_DIR)
+    ap.add_argument("--sketch-resize", choices=("native", "downscale"), default="native")
+    ap.add_argument("--bin", type=Path, default=D.DEFAULT_BIN)
+    ap.add_argument("--max-views", type=int, default=None)
+    ap.add_argument("--out-dir", type=Path, default=None, help="default ~/.cache/prot2prot/eval/<id>")
+    ap.add_argument("--write-quality", action="store_true", help="store the results in the manifest entry")
+    ap.add_argument("--threads", type=int, default=0, help="onnxruntime intra-op threads (0 = all cores)")
+    ap.add_argument("--timing-sizes", default="256,512,1024", help="comma-separated; empty to skip")
+    ap.add_argument("--timing-runs", type=int, default=5)
+    ap.add_argument("--sheet-tile", type=int, default=256, help="tile size in the contact sheet")
+    a = ap.parse_args(argv)
+    if a.model is None and (a.manifest is None or a.id is None):
+        ap.error("give --manifest and --id, or --model with --style and --size")
+    if a.model is not None and (a.style is None or a.size is None):
+        ap.error("--model needs --style and --size")
+    if a.write_quality and (a.manifest is None or a.id is None):
+        ap.error("--write-quality needs --manifest and --id")
+    if a.timing_runs < 5:
+        ap.error("--timing-runs must be at least 5")
+    return a
+
+
+def make_session(path: Path, threads: int) -> ort.InferenceSession:
+    so = ort.SessionOptions()
+    so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    if threads:
+        so.intra_op_num_threads = threads
+    return ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
+
+
+def metrics(teacher: np.ndarray, model: np.ndarray) -> tuple[float, float]:
+    ssim = structural_similarity(teacher, model, channel_axis=-1, data_range=255)
+    if np.array_equal(teacher, model):
+        return float(ssim), PSNR_CAP
+    return float(ssim), min(PSNR_CAP, float(peak_signal_noise_ratio(teacher, model, data_range=255)))
+
+
+def summary(rows: list[dict]) -> dict:
+    if not rows:
+        return {"n": 0}
+    return {"n": len(rows), "ssim": round(statistics.fmean(r["ssim"] for r in rows), 4),
+            "psnr_db": round(statistics.fmean(r["psnr_db"] for r in rows), 2)}
+
+
+def contact_sheet(path: Path, picks: list[tuple[str, int]], rows: list[dict], images: dict, tile: int) -> None:
+    cols = ("sketch", "teacher", "model", "|diff| x2")
+    head = 18
+    sheet = Image.new("RGB", (tile * 4, head + tile * len(picks)), "white")
+    draw = ImageDraw.Draw(sheet)
+    for c, name in enumerate(cols):
+        draw.text((c * tile + 4, 3), name, fill="black")
+    for r, (why, i) in enumerate(picks):
+        sk, te, mo = images[i]
+        diff = np.clip(np.abs(mo.astype(np.int16) - te.astype(np.int16)).max(-1) * 2, 0, 255).astype(np.uint8)
+        tiles = [sk, te, mo, np.repeat(diff[..., None], 3, -1)]
+        for c, t in enumerate(tiles):
+            im = Image.fromarray(t)
+            if im.size != (tile, tile):
+                im = im.resize((tile, tile), Image.Resampling.LANCZOS)
+            sheet.paste(im, (c * tile, head + r * tile))
+        row = rows[i]
+        label = f"{row['view']} {why}: {row['dist']:.0f} A  SSIM {row['ssim']:.3f}  PSNR {row['psnr_db']:.1f}"
+        draw.rectangle((0, head + r * tile, 8 + 6 * len(label), head + r * tile + 13), fill="black")
+        draw.text((3, head + r * tile + 1), label, fill="white")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sheet.save(path)
+
+
+def timings(sess: ort.InferenceSession, sizes: list[int], runs: int) -> dict:
+    out = {}
+    rng = np.random.default_rng(0)
+    for s in sizes:
+        x = rng.uniform(-1, 1, (1, 3, s, s)).astype(np.float32)  # the cost does not depend on content
+        sess.run(["render"], {"sketch": x})  # warm-up (allocations, kernel selection)
+        ts = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            sess.run(["render"], {"sketch": x})
+            ts.append(time.perf_counter() - t0)
+        out[str(s)] = {"median_s": round(statistics.median(ts), 4), "min_s": round(min(ts), 4), "runs": runs}
+        print(f"onnxruntime {s}x{s}: median {statistics.median(ts):.3f} s over {runs} runs")
+    return out
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    manifest = entry = None
+    if args.manifest is not None:
+        manifest = json.loads(args.manifest.read_text())
+        entry = next((m for m in manifest.get("models", []) if m.get("id") == args.id), None)
+        if entry is None:
+            print(f"error: no model {args.id!r} in {args.manifest}", file=sys.stderr)
+            return 2
+    if args.model is not None:
+        model_path, style, model_id = args.model, args.style, args.id or args.model.stem
+    else:
+        model_path, style, model_id = args.manifest.parent / entry["file"], entry["style"], entry["id"]
+    size = args.size or entry["sizes"][0]
+    if not model_path.is_file():
+        print(f"error: model file not found: {model_path}", file=sys.stderr)
+        return 2
+    out_dir = args.out_dir or Path.home() / ".cache" / "prot2prot" / "eval" / model_id
+    try:
+        views = D.list_views(args.data_dir, args.split, args.source_size, style)[: args.max_views]
+        sk, tg = D.load_arrays(views, args.split, args.source_size, size, style, cache_dir=args.cache_dir,
+                               sketch_resize=args.sketch_resize, binary=args.bin, progress=tqdm)
+        try:
+            train = {v.meta["structure"] for v in D.list_views(args.data_dir, "train", args.source_size, style)}
+        except D.DataError:
+            train = set()
+    except D.DataError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 3
+    overlap = sorted({v.meta["structure"] for v in views} & train)
+    if overlap:
+        print(f"warning: {len(overlap)} {args.split} structures also occur in train: {overlap[:5]}", file=sys.stderr)
+
+    sess = make_session(model_path, args.threads)
+    rows, images = [], {}
+    for i, v in enumerate(tqdm(views, desc=f"{model_id} on {args.split}", unit="view")):
+        x = D.to_tensor_np(np.asarray(sk[i]))
+        out = D.to_image_np(sess.run(["render"], {"sketch": x})[0])
+        teacher = np.asarray(tg[i])
+        ssim, psnr = metrics(teacher, out)
+        rows.append({"view": v.id, "structure": v.meta["structure"], "dist": round(v.dist, 2),
+                     "bucket": v.bucket, "nucleic": D.is_nucleic(v), "ssim": round(ssim, 5), "psnr_db": round(psnr, 3)})
+        images[i] = (np.asarray(sk[i]), teacher, out)
+
+    # Contact-sheet rows: closest, farthest, a nucleic acid, median distance (distinct views).
+    order = sorted(range(len(rows)), key=lambda i: (rows[i]["dist"], rows[i]["view"]))
+    picks: list[tuple[str, int]] = []
+    cands = [("closest", order[0]), ("farthest", order[-1])]
+    nuc = [i for i in order if rows[i]["nucleic"]]
+    if nuc:
+        cands.append(("nucleic acid", nuc[len(nuc) // 2]))
+    cands.append(("median distance", order[len(order) // 2]))
+    for why, i in cands:
+        if i not in [p[1] for p in picks]:
+            picks.append((why, i))
+    contact_sheet(out_dir / "contact_sheet.png", picks, rows, images, args.sheet_tile)
+
+    sizes = [int(s) for s in args.timing_sizes.split(",") if s.strip()]
+    quality = {
+        "evaluated_with": "training/pix2pix/evaluate.py",
+        "split": args.split, "size": size, "n_views": len(rows),
+        "metric": "scikit-image SSIM (channel_axis=-1, data_range=255) and PSNR vs the teacher render",
+        **{k: v for k, v in summary(rows).items() if k != "n"},
+        "by_distance": {name: summary([r for r in rows if r["bucket"] == name]) for name, _, _ in D.BUCKETS},
+        "nucleic_acid": summary([r for r in rows if r["nucleic"]]),
+    }
+    if sizes:
+        quality["onnxruntime_python_s"] = timings(sess, sizes, args.timing_runs)
+        quality["timing_machine"] = {"cpus": os.cpu_count(), "intra_op_threads": args.threads or "all"}
+    report = {"model": model_id, "file": str(model_path), "quality": quality, "views": rows,
+              "contact_sheet_rows": [{"why": w, "view": rows[i]["view"]} for w, i in picks]}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    print(f"{model_id} on {args.split} ({len(rows)} views at {size}²): SSIM {quality['ssim']:.4f}, "
+          f"PSNR {quality['psnr_db']:.2f} dB; " + ", ".join(
+              f"{k} {v['ssim']:.3f}/{v['psnr_db']:.1f} (n={v['n']})" for k, v in quality["by_distance"].items() if v["n"]))
+    print(f"wrote {out_dir / 'report.json'} and {out_dir / 'contact_sheet.png'}")
+
+    if args.write_quality:
+        entry["quality"] = quality
+        tmp = args.manifest.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(manifest, indent=2) + "\n")
+        tmp.replace(args.manifest)
+        print(f"stored the quality of {model_id!r} in {args.manifest}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

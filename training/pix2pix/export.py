@@ -1,0 +1,310 @@
+#!/usr/bin/env python3
+"""Export a trained generator to ONNX, make its golden files, and write its
+entry into a models manifest (other entries are kept).
+
+    training/pix2pix/.venv/bin/python training/pix2pix/export.py \
+        --checkpoint ~/.cache/prot2prot/runs/chalk-512 --manifest /tmp/models/manifest.json
+
+Writes next to the manifest: <id>.onnx, <id>.golden-in.png (a real sketch
+crop), <id>.golden-out.npy (float32 NCHW output of Python onnxruntime
+1.31.1, the runtime the Rust CLI loads). The graph takes `sketch`
+[N, 3, H, W] float32 (pixel/127.5 - 1) with dynamic N, H, W (H, W multiples
+of 128) and returns `render` (tanh, in [-1, 1]).
+
+The Rust loader refuses a model whose sha256, sketch version or golden
+output (max |diff| > tolerance) does not match, so the entry is written
+only after the exported file has passed the same check here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import onnx
+import onnxruntime as ort
+import torch
+from onnx import TensorProto, helper, numpy_helper
+from PIL import Image
+
+import data as D
+from networks import build_generator
+
+OPSET = 17
+# Known, harmless messages of the TorchScript exporter: dynamo=False is chosen on
+# purpose; instance norm always uses the input's statistics (no running stats), which
+# is what "train=True" means; the strided-Slice note only skips an optimisation.
+for _msg in ("You are using the legacy TorchScript-based ONNX export", "ONNX export mode is set to TrainingMode.EVAL",
+             "Constant folding - Only steps=1"):
+    warnings.filterwarnings("ignore", message=_msg)
+DISPLAY_NAMES = {"simple_surf": "Simple Surface", "chalk": "Chalky", "chalk_shadow": "Chalky Shadow"}
+DESCRIPTIONS = {
+    "simple_surf": "Glossy space-filling surface in element colours (C silver, O red, N blue, S yellow, "
+                   "P orange), soft studio HDRI lighting, ambient occlusion, fade-to-white fog and depth of field.",
+    "chalk": "Matte white chalk-like surface, soft key, fill and rim studio lights, ambient occlusion, "
+             "fade-to-white fog and depth of field.",
+    "chalk_shadow": "Chalky (matte white, studio lights, ambient occlusion, fog, depth of field) standing on "
+                    "an over-exposed white floor that catches the molecule's soft grey shadow.",
+}
+MANIFEST_FORMAT = "prot2prot-models"
+
+
+class ExportError(Exception):
+    pass
+
+
+def load_checkpoint(path: Path) -> tuple[dict, Path]:
+    if path.is_dir():
+        cks = sorted((path / "checkpoints").glob("ckpt-*.pt")) or sorted(path.glob("ckpt-*.pt"))
+        if not cks:
+            raise ExportError(f"no checkpoint (checkpoints/ckpt-*.pt) in {path}")
+        path = cks[-1]
+    if not path.is_file():
+        raise ExportError(f"checkpoint not found: {path}")
+    ck = torch.load(path, map_location="cpu", weights_only=False)
+    if ck.get("format") != "prot2prot-pix2pix-ckpt-1":
+        raise ExportError(f"{path} is not a training/pix2pix checkpoint")
+    return ck, path
+
+
+def session(path: Path) -> ort.InferenceSession:
+    so = ort.SessionOptions()
+    so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL  # as the Rust loader
+    return ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
+
+
+def run_ort(path: Path, x: np.ndarray) -> np.ndarray:
+    return session(path).run(["render"], {"sketch": x})[0]
+
+
+def to_fp16_weights(src: Path, dst: Path) -> None:
+    """Stores float32 initializers as float16, each followed by a Cast back to
+    float32 at load (ONNX Runtime folds the casts once per session)."""
+    m = onnx.load(str(src))
+    g = m.graph
+    casts, keep = [], []
+    for init in g.initializer:
+        if init.data_type == TensorProto.FLOAT and np.prod(init.dims) > 16:
+            a = numpy_helper.to_array(init).astype(np.float16)
+            keep.append(numpy_helper.from_array(a, init.name + "__fp16"))
+            casts.append(helper.make_node("Cast", [init.name + "__fp16"], [init.name], to=TensorProto.FLOAT))
+        else:
+            keep.append(init)
+    del g.initializer[:]
+    g.initializer.extend(keep)
+    nodes = casts + list(g.node)
+    del g.node[:]
+    g.node.extend(nodes)
+    onnx.checker.check_model(m)
+    onnx.save(m, str(dst))
+
+
+def pick_golden(ck: dict, args) -> tuple[np.ndarray, str]:
+    """A crop of a real sketch at the model's size: the held-out view whose crop
+    around the molecule's centre is most covered (deterministic)."""
+    if args.golden_sketch is not None:
+        img = np.asarray(Image.open(args.golden_sketch).convert("RGB"))
+        src = str(args.golden_sketch)
+    else:
+        info = ck["data"]
+        data_dir = Path(args.data_dir or info["data_dir"])
+        cfg = ck["config"]
+        views, arrays = None, None
+        for split in (info["val_split"], info["split"]):
+            try:
+                views = D.list_views(data_dir, split, info["source_size"], cfg["style"])[:64]
+                sk, _ = D.load_arrays(views, split, info["source_size"], info["size"], cfg["style"],
+                                      cache_dir=Path(args.cache_dir or cfg["cache_dir"]),
+                                      sketch_resize=cfg["sketch_resize"], binary=Path(args.bin or cfg["bin"]))
+                arrays = sk
+                break
+            except D.DataError:
+                continue
+        if arrays is None:
+            raise ExportError(f"no sketches under {data_dir} for the golden input; pass --golden-sketch PNG")
+        best = None
+        for i in range(len(views)):
+            crop = crop_centre(np.asarray(arrays[i]), args.golden_size)
+            cover = float((crop.max(-1) > 0).mean())
+            if best is None or cover > best[0] + 1e-9:
+                best = (cover, i, crop)
+        _, i, img = best
+        src = f"{split}/{info['source_size']}/views/{views[i].id} at {info['size']}"
+    crop = crop_centre(img, args.golden_size)
+    return crop, src
+
+
+def crop_centre(img: np.ndarray, size: int) -> np.ndarray:
+    h, w = img.shape[:2]
+    if h < size or w < size:
+        raise ExportError(f"golden sketch {w}x{h} is smaller than --golden-size {size}")
+    mask = img.max(-1) > 0
+    if mask.any():
+        ys, xs = np.nonzero(mask)
+        cy, cx = int(round(ys.mean())), int(round(xs.mean()))
+    else:
+        cy, cx = h // 2, w // 2
+    y0 = min(max(cy - size // 2, 0), h - size)
+    x0 = min(max(cx - size // 2, 0), w - size)
+    return np.ascontiguousarray(img[y0:y0 + size, x0:x0 + size])
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ap.add_argument("--checkpoint", type=Path, required=True, help="checkpoint file, or a run directory (latest)")
+    ap.add_argument("--manifest", type=Path, required=True, help="manifest.json to create or update")
+    ap.add_argument("--id", default=None, help="model id (default <style>-<size>)")
+    ap.add_argument("--sizes", default=None, help="comma-separated sizes served (default: the training size)")
+    ap.add_argument("--description", default=None)
+    ap.add_argument("--fp16-weights", action="store_true",
+                    help="store weights as float16 if the output stays within --fp16-tolerance of float32")
+    ap.add_argument("--fp16-tolerance", type=float, default=1e-4)
+    ap.add_argument("--tolerance", type=float, default=1e-4, help="golden check tolerance written to the manifest")
+    ap.add_argument("--golden-size", type=int, default=128, help="golden crop size (multiple of 128)")
+    ap.add_argument("--golden-sketch", type=Path, default=None, help="sketch PNG for the golden input "
+                    "(default: a held-out sketch of the training data)")
+    ap.add_argument("--data-dir", default=None, help="default: the checkpoint's")
+    ap.add_argument("--cache-dir", default=None, help="default: the checkpoint's")
+    ap.add_argument("--bin", default=None, help="prot2prot CLI (default: the checkpoint's)")
+    args = ap.parse_args(argv)
+    try:
+        return export(args)
+    except (ExportError, D.DataError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+
+
+def export(args) -> int:
+    ck, ck_path = load_checkpoint(args.checkpoint.expanduser())
+    cfg, arch = ck["config"], ck["arch"]
+    multiple = 2 ** arch["num_downs"]
+    if args.golden_size % multiple:
+        raise ExportError(f"--golden-size must be a multiple of {multiple}")
+    style, size = cfg["style"], cfg["size"]
+    model_id = args.id or f"{style}-{size}"
+    sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else [size]
+    if any(s % multiple for s in sizes):
+        raise ExportError(f"every size must be a multiple of {multiple}: {sizes}")
+    out_dir = args.manifest.parent
+    out_dir.mkdir(parents=True, exist_ok=True)
+    onnx_path = out_dir / f"{model_id}.onnx"
+    gin_path, gout_path = out_dir / f"{model_id}.golden-in.png", out_dir / f"{model_id}.golden-out.npy"
+
+    G = build_generator(arch)
+    G.load_state_dict(ck["G"])
+    G.eval()  # no dropout: the exported generator is deterministic
+
+    golden, golden_src = pick_golden(ck, args)
+    Image.fromarray(golden).save(gin_path)
+    # Re-read the PNG so the tensor is exactly what the Rust loader will build.
+    x = D.to_tensor_np(np.asarray(Image.open(gin_path).convert("RGB")))
+
+    tmp32 = onnx_path.with_suffix(".fp32.tmp.onnx")
+    dyn = {0: "batch", 2: "height", 3: "width"}
+    with torch.no_grad():
+        torch.onnx.export(G, torch.zeros(1, 3, size, size), str(tmp32), dynamo=False, opset_version=OPSET,
+                          input_names=["sketch"], output_names=["render"], do_constant_folding=True,
+                          dynamic_axes={"sketch": dyn, "render": dyn})
+        ref = G(torch.from_numpy(x)).numpy()
+    onnx.checker.check_model(onnx.load(str(tmp32)))
+    y32 = run_ort(tmp32, x)
+    torch_diff = float(np.abs(y32 - ref).max())
+    print(f"onnxruntime vs torch on the golden input ({golden.shape[1]}x{golden.shape[0]}): max |diff| {torch_diff:.2e}")
+    if not torch_diff < 1e-3:
+        raise ExportError(f"exported graph disagrees with torch by {torch_diff} (> 1e-3)")
+
+    weights = "float32"
+    if args.fp16_weights:
+        tmp16 = onnx_path.with_suffix(".fp16.tmp.onnx")
+        to_fp16_weights(tmp32, tmp16)
+        d16 = float(np.abs(run_ort(tmp16, x) - y32).max())
+        if d16 <= args.fp16_tolerance:
+            print(f"float16 weights: max |diff| vs float32 {d16:.2e} <= {args.fp16_tolerance}: keeping float16")
+            tmp16.replace(tmp32)
+            weights = "float16 (Cast to float32 at load)"
+        else:
+            print(f"float16 weights: max |diff| vs float32 {d16:.2e} > {args.fp16_tolerance}: keeping float32")
+            tmp16.unlink()
+    tmp32.replace(onnx_path)
+
+    y = run_ort(onnx_path, x)
+    if not np.array_equal(y, run_ort(onnx_path, x)):
+        raise ExportError("onnxruntime output is not reproducible between two sessions")
+    np.save(gout_path, y.astype(np.float32))
+    for s in sorted(set(sizes) | {size}):  # dynamic H/W really work at every served size
+        shape = run_ort(onnx_path, np.zeros((1, 3, s, s), np.float32)).shape
+        if shape != (1, 3, s, s):
+            raise ExportError(f"model output at {s}x{s} has shape {shape}")
+
+    digest = sha256(onnx_path)
+    spe = ck["schedule"]["steps_per_epoch"]
+    entry = {
+        "id": model_id,
+        "style": style,
+        "display_name": DISPLAY_NAMES[style],
+        "description": args.description or DESCRIPTIONS[style],
+        "sizes": sizes,
+        "file": onnx_path.name,
+        "sha256": digest,
+        "input": "sketch",
+        "output": "render",
+        "sketch_version": ck["data"]["sketch_version"],
+        "golden": {"input": gin_path.name, "output": gout_path.name, "tolerance": args.tolerance},
+        "provenance": {
+            "trainer": "training/pix2pix/train.py (pix2pix, Isola et al. 2017, as in Durrant 2022)",
+            "checkpoint": ck_path.name,
+            "steps": ck["step"],
+            "epochs": round(ck["step"] / spe, 3),
+            "planned_steps": ck["schedule"]["const_steps"] + ck["schedule"]["decay_steps"],
+            "train_wall_s": round(ck["wall_s"], 1),
+            "device": cfg["device"], "bf16": cfg["bf16"],
+            "data": {k: ck["data"][k] for k in ("n_train", "n_val", "split", "val_split", "source_size", "size",
+                                                "sketch_resize")},
+            "hyperparameters": {"generator": f"unet_{multiple}", **arch, "norm": "instance", "ndf": cfg["ndf"],
+                                "discriminator": "patchgan_70", "gan_loss": "vanilla",
+                                "batch_size": cfg["batch_size"], "lr": cfg["lr"], "beta1": cfg["beta1"],
+                                "lambda_l1": cfg["lambda_l1"], "epochs_const": cfg["epochs"],
+                                "epochs_decay": cfg["epochs_decay"], "jitter": cfg["jitter"], "flips": False,
+                                "seed": cfg["seed"]},
+            "git_commit": ck.get("git_commit"),
+            "export_git_commit": D.git_commit(),
+            "torch": ck.get("torch"), "onnx_opset": OPSET, "onnxruntime": ort.__version__, "weights": weights,
+            "golden_source": golden_src,
+        },
+        "quality": {},
+    }
+
+    if args.manifest.is_file():
+        manifest = json.loads(args.manifest.read_text())
+        if manifest.get("format") != MANIFEST_FORMAT or manifest.get("version") != 1:
+            raise ExportError(f"{args.manifest}: not a {MANIFEST_FORMAT} version 1 manifest")
+    else:
+        manifest = {"format": MANIFEST_FORMAT, "version": 1, "models": []}
+    models = manifest.setdefault("models", [])
+    old = next((m for m in models if m.get("id") == model_id), None)
+    if old is not None and old.get("sha256") == digest:
+        entry["quality"] = old.get("quality", {})  # same weights: the measured quality still holds
+    if old is not None:
+        models[models.index(old)] = entry
+    else:
+        models.append(entry)
+    tmp = args.manifest.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(manifest, indent=2) + "\n")
+    tmp.replace(args.manifest)
+    print(f"wrote {onnx_path} ({onnx_path.stat().st_size / 1e6:.1f} MB, {weights}, sha256 {digest[:16]}…), "
+          f"{gin_path.name}, {gout_path.name}; {'updated' if old else 'added'} {model_id!r} in {args.manifest}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,123 @@
+"""pix2pix networks (after junyanz/pytorch-CycleGAN-and-pix2pix, models/networks.py).
+
+Generator: U-Net with `num_downs` stride-2 downsamplings (unet_128: 7), instance
+norm without affine parameters (the Prot2Prot paper's choice), dropout 0.5 in
+the three innermost ngf*8 decoder blocks, tanh output. The architecture is
+fully convolutional, so one set of weights accepts any H, W divisible by
+2**num_downs (128 for unet_128).
+
+Upsampling is configurable: `nearest` / `bilinear` (resize-convolution: resize
+x2, then a 3x3 convolution; avoids the checkerboard artefacts of strided
+transposed convolutions, Odena et al. 2016) or `convtranspose` (the original).
+
+Discriminator: the 70x70 PatchGAN (n_layers=3) on the concatenated
+(sketch, image) pair, with the same norm.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+UPSAMPLE_MODES = ("nearest", "bilinear", "convtranspose")
+
+
+def _norm(c: int) -> nn.Module:
+    # affine=False, no running stats: the original's instance-norm setting.
+    return nn.InstanceNorm2d(c, affine=False, track_running_stats=False)
+
+
+def _upconv(cin: int, cout: int, mode: str) -> list[nn.Module]:
+    if mode == "convtranspose":
+        return [nn.ConvTranspose2d(cin, cout, kernel_size=4, stride=2, padding=1)]
+    if mode == "nearest":
+        up = nn.Upsample(scale_factor=2, mode="nearest")
+    elif mode == "bilinear":
+        up = nn.Upsample(scale_factor=2, mode="bilinear", align_corners=False)
+    else:
+        raise ValueError(f"unknown upsample mode {mode!r} (choose from {', '.join(UPSAMPLE_MODES)})")
+    # Reflect padding keeps the image border statistics like the interior
+    # (the white background meets the frame edge in most views).
+    return [up, nn.Conv2d(cin, cout, kernel_size=3, padding=1, padding_mode="reflect")]
+
+
+class UnetBlock(nn.Module):
+    """One U-Net level: down -> submodule -> up, with the skip concatenation."""
+
+    def __init__(self, outer: int, inner: int, cin: int | None = None, sub: nn.Module | None = None,
+                 outermost: bool = False, innermost: bool = False, dropout: bool = False,
+                 upsample: str = "nearest"):
+        super().__init__()
+        self.outermost = outermost
+        cin = outer if cin is None else cin
+        downconv = nn.Conv2d(cin, inner, kernel_size=4, stride=2, padding=1)  # with bias, as the original does under instance norm
+        if outermost:
+            down = [downconv]
+            up = [nn.ReLU(True), *_upconv(inner * 2, outer, upsample), nn.Tanh()]
+            layers = down + [sub] + up
+        elif innermost:
+            down = [nn.LeakyReLU(0.2, True), downconv]
+            up = [nn.ReLU(True), *_upconv(inner, outer, upsample), _norm(outer)]
+            layers = down + up
+        else:
+            down = [nn.LeakyReLU(0.2, True), downconv, _norm(inner)]
+            up = [nn.ReLU(True), *_upconv(inner * 2, outer, upsample), _norm(outer)]
+            layers = down + [sub] + up + ([nn.Dropout(0.5)] if dropout else [])
+        self.model = nn.Sequential(*layers)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.outermost:
+            return self.model(x)
+        return torch.cat([x, self.model(x)], 1)
+
+
+class UnetGenerator(nn.Module):
+    def __init__(self, in_ch: int = 3, out_ch: int = 3, num_downs: int = 7, ngf: int = 32,
+                 dropout: bool = True, upsample: str = "nearest"):
+        super().__init__()
+        if num_downs < 5:
+            raise ValueError("num_downs must be at least 5")
+        self.multiple = 2 ** num_downs
+        b = UnetBlock(ngf * 8, ngf * 8, innermost=True, upsample=upsample)
+        for _ in range(num_downs - 5):
+            b = UnetBlock(ngf * 8, ngf * 8, sub=b, dropout=dropout, upsample=upsample)
+        b = UnetBlock(ngf * 4, ngf * 8, sub=b, upsample=upsample)
+        b = UnetBlock(ngf * 2, ngf * 4, sub=b, upsample=upsample)
+        b = UnetBlock(ngf, ngf * 2, sub=b, upsample=upsample)
+        self.model = UnetBlock(out_ch, ngf, cin=in_ch, sub=b, outermost=True, upsample=upsample)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.model(x)
+
+
+class PatchDiscriminator(nn.Module):
+    """70x70 PatchGAN: each output logit sees a 70x70 receptive field."""
+
+    def __init__(self, in_ch: int = 6, ndf: int = 64, n_layers: int = 3):
+        super().__init__()
+        layers: list[nn.Module] = [nn.Conv2d(in_ch, ndf, 4, 2, 1), nn.LeakyReLU(0.2, True)]
+        mult = 1
+        for n in range(1, n_layers):
+            prev, mult = mult, min(2 ** n, 8)
+            layers += [nn.Conv2d(ndf * prev, ndf * mult, 4, 2, 1), _norm(ndf * mult), nn.LeakyReLU(0.2, True)]
+        prev, mult = mult, min(2 ** n_layers, 8)
+        layers += [nn.Conv2d(ndf * prev, ndf * mult, 4, 1, 1), _norm(ndf * mult), nn.LeakyReLU(0.2, True)]
+        layers += [nn.Conv2d(ndf * mult, 1, 4, 1, 1)]
+        self.model = nn.Sequential(*layers)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.model(x)
+
+
+def init_weights(net: nn.Module, gain: float = 0.02) -> None:
+    """The original's 'normal' init: N(0, 0.02) conv weights, zero biases."""
+    for m in net.modules():
+        if isinstance(m, (nn.Conv2d, nn.ConvTranspose2d)):
+            nn.init.normal_(m.weight, 0.0, gain)
+            if m.bias is not None:
+                nn.init.zeros_(m.bias)
+
+
+def build_generator(arch: dict) -> UnetGenerator:
+    return UnetGenerator(num_downs=arch["num_downs"], ngf=arch["ngf"], dropout=arch["dropout"],
+                         upsample=arch["upsample"])

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# End-to-end smoke test of training/pix2pix on a tiny dataset built from
+# training/samples (never a product model): train, interrupt + resume (checked
+# bit-identical to an uninterrupted run), export, Rust `verify` and `render`,
+# evaluate, and step timings. Everything goes under $SMOKE (default
+# /tmp/p2p-smoke); nothing is written to models/. Takes ~10 min on 2 busy cores.
+#
+#   training/pix2pix/smoke_test.sh            # all
+#   STEPS=30 TIMING_REPS=6 training/pix2pix/smoke_test.sh
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+repo="$(cd "$here/../.." && pwd)"
+py="$here/.venv/bin/python"
+bin="$repo/target/release/prot2prot"
+S="${SMOKE:-/tmp/p2p-smoke}"
+STEPS="${STEPS:-30}"
+TIMING_REPS="${TIMING_REPS:-6}"
+export ORT_DYLIB_PATH="${ORT_DYLIB_PATH:-$repo/.venv/lib/python3.11/site-packages/onnxruntime/capi/libonnxruntime.so.1.31.1}"
+[ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
+[ -x "$bin" ] || { echo "error: $bin missing (cargo build --release)" >&2; exit 1; }
+rm -rf "$S"; mkdir -p "$S"
+common=(--data-dir "$S/data" --cache-dir "$S/cache")
+run() { nice -n 10 "$py" "$here/$1" "${@:2}"; }
+
+echo "== data"
+run make_smoke_data.py --out "$S/data"
+
+echo "== train $STEPS steps at 256 (bf16)"
+run train.py --style chalk --size 256 "${common[@]}" --run-dir "$S/runs/chalk-256" --bf16 \
+    --max-steps "$STEPS" --log-every 5 --val-every 15 --ckpt-every 10 2>"$S/train.stderr"
+tail -n 3 "$S/runs/chalk-256/train.log"
+
+echo "== interrupt (SIGTERM) and resume == uninterrupted"
+run train.py --style chalk --size 256 "${common[@]}" --run-dir "$S/runs/straight" --bf16 --max-steps 12 \
+    --log-every 4 --val-every 1000 2>/dev/null
+# Not through run(): $! must be the trainer itself (nice execs it), not a subshell.
+nice -n 10 "$py" "$here/train.py" --style chalk --size 256 "${common[@]}" --run-dir "$S/runs/interrupted" --bf16 \
+    --max-steps 12 --log-every 1 --val-every 1000 2>/dev/null &
+pid=$!
+# Stop it once it has logged a few steps.
+until [ -f "$S/runs/interrupted/log.jsonl" ] && [ "$(grep -c '"type": "train"' "$S/runs/interrupted/log.jsonl")" -ge 4 ]; do sleep 0.5; done
+kill -TERM "$pid"
+rc=0; wait "$pid" || rc=$?
+echo "interrupted run exited with $rc (143 = SIGTERM): $(grep SIGTERM "$S/runs/interrupted/train.log" | tail -1 | cut -d' ' -f4-)"
+[ "$rc" = 143 ] || { echo "error: expected exit 143" >&2; exit 1; }
+run train.py --style chalk --size 256 "${common[@]}" --run-dir "$S/runs/interrupted" --bf16 --max-steps 12 \
+    --log-every 4 --val-every 1000 --resume 2>/dev/null
+run compare_checkpoints.py "$S/runs/straight" "$S/runs/interrupted"
+
+echo "== export"
+run export.py --checkpoint "$S/runs/chalk-256" --manifest "$S/models/manifest.json" --fp16-weights 2>/dev/null
+
+echo "== Rust CLI"
+"$bin" verify --models "$S/models"
+"$bin" render "$repo/../shared/structures/examples/5iy4.pdb" --models "$S/models" --style chalk --size 256 \
+    --viewport '{"fit":true}' --out "$S/5iy4-chalk-256.png"
+
+echo "== evaluate"
+run evaluate.py --manifest "$S/models/manifest.json" --id chalk-256 "${common[@]}" --out-dir "$S/eval" \
+    --write-quality 2>/dev/null
+"$bin" verify --models "$S/models"  # the quality update keeps the entry loadable
+
+echo "== step timings"
+echo "load average: $(cut -d' ' -f1-3 /proc/loadavg)"
+run bench_steps.py --sizes 256,512 --reps "$TIMING_REPS"
+echo "smoke test passed; outputs under $S"
