@@ -157,9 +157,6 @@ fn cov(radius: f32, dist: f32) -> f32 {
     (radius - dist + 0.5).clamp(0.0, 1.0)
 }
 
-/// Side of the square tiles that track which parts of the canvas are
-/// already opaque, so hidden atoms are skipped without touching pixels.
-const TILE: usize = 16;
 /// Rows per band. The image is drawn one band at a time so the band's
 /// float canvas (16 bytes a pixel: 1 MiB at 1024 px wide) stays in cache.
 const BAND: usize = 64;
@@ -170,9 +167,10 @@ const OPAQUE_BELOW: f32 = 0.5 / 255.0;
 /// One band of the image, painted front to back: per pixel the
 /// accumulated colour `c` and the remaining transmittance `t`. Compositing
 /// each atom *under* what is already there is the same "over" operation as
-/// the original's far-to-near painting (over is associative), but pixels
-/// (and whole tiles) that are already opaque need no more work, which is
-/// what makes million-atom scenes cheap: most atoms are hidden.
+/// the original's far-to-near painting (over is associative), but opaque
+/// pixels need no more work, which is what makes deep and million-atom
+/// scenes cheap: most atoms are hidden. A bit per pixel marks opacity, so
+/// hidden runs are skipped 64 pixels at a time.
 struct Canvas {
     width: usize,
     /// First image row of the band, and its height.
@@ -180,22 +178,38 @@ struct Canvas {
     rows: usize,
     c: Vec<[f32; 3]>,
     t: Vec<f32>,
-    tiles_x: usize,
-    /// Opaque pixels per tile.
-    opaque: Vec<u16>,
+    /// Words of `opaque` per row.
+    words: usize,
+    /// Bit x of row y set once pixel (x, y) is opaque.
+    opaque: Vec<u64>,
+}
+
+/// Bits of word `w` (pixels 64w .. 64w + 63) that fall in [lo, hi), for
+/// lo / 64 ≤ w ≤ (hi − 1) / 64.
+#[inline(always)]
+fn word_bits(w: usize, lo: usize, hi: usize) -> u64 {
+    let base = w * 64;
+    let start = lo.saturating_sub(base);
+    let end = (hi - base).min(64);
+    let upto = if end == 64 {
+        u64::MAX
+    } else {
+        (1u64 << end) - 1
+    };
+    upto & (u64::MAX << start)
 }
 
 impl Canvas {
     fn new(width: usize) -> Canvas {
-        let tiles_x = width.div_ceil(TILE);
+        let words = width.div_ceil(64);
         Canvas {
             width,
             y0: 0,
             rows: 0,
             c: vec![[0.0; 3]; width * BAND],
             t: vec![1.0; width * BAND],
-            tiles_x,
-            opaque: vec![0; tiles_x * BAND.div_ceil(TILE)],
+            words,
+            opaque: vec![0; words * BAND],
         }
     }
 
@@ -223,10 +237,10 @@ impl Canvas {
         }
         let rest = t * (1.0 - a);
         // Below half a grey level nothing behind can show: call it opaque
-        // so the pixel (and its tile) can be skipped from now on.
+        // so the pixel can be skipped from now on.
         if rest < OPAQUE_BELOW {
             self.t[i] = 0.0;
-            self.opaque[(y / TILE) * self.tiles_x + x / TILE] += 1;
+            self.opaque[y * self.words + x / 64] |= 1u64 << (x % 64);
         } else {
             self.t[i] = rest;
         }
@@ -236,19 +250,16 @@ impl Canvas {
     /// within the band) is already opaque.
     fn hidden(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> bool {
         let (y0, y1) = (y0 - self.y0, y1 - self.y0);
-        if x0 >= x1 || y0 >= y1 {
+        if x0 >= x1 {
             return true;
         }
-        for ty in y0 / TILE..=(y1 - 1) / TILE {
-            let h = (self.rows - ty * TILE).min(TILE);
-            for tx in x0 / TILE..=(x1 - 1) / TILE {
-                let w = (self.width - tx * TILE).min(TILE);
-                if (self.opaque[ty * self.tiles_x + tx] as usize) < w * h {
-                    return false;
-                }
-            }
-        }
-        true
+        (y0..y1).all(|y| {
+            let row = &self.opaque[y * self.words..];
+            (x0 / 64..=(x1 - 1) / 64).all(|w| {
+                let want = word_bits(w, x0, x1);
+                row[w] & want == want
+            })
+        })
     }
 
     /// Writes the band into its rows of the image (background black),
@@ -291,16 +302,13 @@ fn ceil_clamped(v: f32, size: usize) -> usize {
 }
 
 /// Pixel range [lo, hi) whose centres x + 0.5 lie within `h` of `cx`,
-/// clipped to the canvas; an empty range sits at `at`.
+/// clipped to the canvas (empty when lo ≥ hi).
 #[inline(always)]
-fn span(cx: f32, h: f32, size: usize, at: usize) -> (usize, usize) {
-    if h < 0.0 {
-        return (at, at);
-    }
+fn span(cx: f32, h: f32, size: usize) -> (usize, usize) {
     let lo = ceil_clamped(cx - h - 0.5, size);
     // floor(v) + 1: the first pixel past the range.
     let hi = floor_clamped(cx + h + 0.5, size);
-    if lo >= hi { (at, at) } else { (lo, hi) }
+    (lo, hi)
 }
 
 impl Disc {
@@ -444,7 +452,7 @@ pub fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
 }
 
 /// Calls `f(canvas, x)` for the pixels of band row `y` in [lo, hi) that
-/// are not yet opaque, skipping whole opaque tiles.
+/// are not yet opaque, 64 at a time from the opacity bits.
 #[inline(always)]
 fn for_open(
     canvas: &mut Canvas,
@@ -453,21 +461,16 @@ fn for_open(
     hi: usize,
     mut f: impl FnMut(&mut Canvas, usize),
 ) {
-    let ty = y / TILE;
-    let h = (canvas.rows - ty * TILE).min(TILE);
-    let mut x = lo;
-    while x < hi {
-        let tx = x / TILE;
-        let end = ((tx + 1) * TILE).min(hi);
-        let w = (canvas.width - tx * TILE).min(TILE);
-        if (canvas.opaque[ty * canvas.tiles_x + tx] as usize) < w * h {
-            for xx in x..end {
-                if canvas.t[y * canvas.width + xx] != 0.0 {
-                    f(canvas, xx);
-                }
-            }
+    if lo >= hi {
+        return;
+    }
+    for w in lo / 64..=(hi - 1) / 64 {
+        let mut open = !canvas.opaque[y * canvas.words + w] & word_bits(w, lo, hi);
+        while open != 0 {
+            let x = w * 64 + open.trailing_zeros() as usize;
+            open &= open - 1;
+            f(canvas, x);
         }
-        x = end;
     }
 }
 
@@ -500,34 +503,26 @@ fn draw_disc(d: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
         (d.r[1] + 0.5).powi(2),
     ];
     let [rr, gg, _] = d.c[0];
-    let mid = (d.cx.max(0.0) as usize).min(width);
     for y in y0..y1 {
         let dy = y as f32 + 0.5 - d.cy;
         let dy2 = dy * dy;
         if dy2 >= outer2 {
             continue;
         }
-        let (lo, hi) = span(d.cx, (outer2 - dy2).sqrt(), width, mid);
-        let h_solid = if solid2 > dy2 {
-            (solid2 - dy2).sqrt()
-        } else {
-            -1.0
-        };
-        let (slo, shi) = span(d.cx, h_solid, width, lo.max(mid).min(hi));
-        // Opaque pixels and whole opaque tiles are skipped before shading.
+        let (lo, hi) = span(d.cx, (outer2 - dy2).sqrt(), width);
+        // Only open (not yet opaque) pixels are visited; each is shaded as
+        // solid inside r_solid and with the full edge layers outside.
         let by = y - full.y0;
-        let todo_aa = |full: &mut Canvas, x: usize| {
+        for_open(full, by, lo, hi, |full: &mut Canvas, x: usize| {
             let dx = x as f32 + 0.5 - d.cx;
-            let (p, a) = d.layers((dx * dx + dy2).sqrt());
-            full.under(x, by, p, a);
-        };
-        let todo_solid = |full: &mut Canvas, x: usize| {
-            let dx = x as f32 + 0.5 - d.cx;
-            full.under(x, by, [rr, gg, d.inner_blue(dx * dx + dy2, &bands)], 1.0);
-        };
-        for_open(full, by, lo, slo, todo_aa);
-        for_open(full, by, shi, hi, todo_aa);
-        for_open(full, by, slo, shi, todo_solid);
+            let dd = dx * dx + dy2;
+            if dd <= solid2 {
+                full.under(x, by, [rr, gg, d.inner_blue(dd, &bands)], 1.0);
+            } else {
+                let (p, a) = d.layers(dd.sqrt());
+                full.under(x, by, p, a);
+            }
+        });
         if let Some(sc) = simple.as_deref_mut() {
             for_open(sc, by, lo, hi, |sc: &mut Canvas, x: usize| {
                 let dx = x as f32 + 0.5 - d.cx;
