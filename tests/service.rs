@@ -126,14 +126,27 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
     let (mirror, hits) = mirror().await;
     let cache = tempfile::tempdir().unwrap();
     let template = format!("{mirror}/ok/train/{{id_lower}}.cif.gz");
+    // AlphaFold IDs through their own template (the local mirror serves a
+    // stand-in file for any ID).
+    let af_template = format!("{mirror}/ok/train/1bd2.cif.gz?entry={{id}}");
     let s = Server::start(&[
         "--pdb-mirror",
         &template,
+        "--alphafold-mirror",
+        &af_template,
         "--fetch-cache",
         cache.path().to_str().unwrap(),
     ])
     .await;
     let c = reqwest::Client::new();
+    let r = c
+        .get(s.url("/v1/render?pdb_id=af-p69905-f1&output=sketch&size=128"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(cache.path().join("AF-P69905-F1.cif.gz").is_file());
+    hits.store(0, Ordering::SeqCst);
 
     // Multipart upload with options.
     let pdb = std::fs::read(common::structure("examples/5iy4.pdb")).unwrap();
