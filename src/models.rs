@@ -162,10 +162,15 @@ impl Registry {
     /// The model serving `style` at `size`.
     pub fn find(&self, style: &str, size: u32) -> Result<&LoadedModel, ModelError> {
         if self.models.is_empty() {
-            if let Some(r) = self.refused.iter().find(|r| r.id.starts_with(style)) {
+            // Say why nothing is usable: refused models, or none installed.
+            if let Some(r) = self.refused.first() {
                 return Err(ModelError::Invalid {
                     id: r.id.clone(),
-                    message: format!("refused at load: {}", r.error),
+                    message: format!(
+                        "refused at load ({} model(s) refused): {}",
+                        self.refused.len(),
+                        r.error
+                    ),
                 });
             }
             return Err(ModelError::NoModels {
@@ -305,4 +310,35 @@ pub fn reference_check(
         tolerance: entry.golden.tolerance,
         passed: max_abs_diff <= entry.golden.tolerance,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn find_explains_why_nothing_is_usable() {
+        let empty = Registry {
+            dir: "models".into(),
+            models: Vec::new(),
+            refused: Vec::new(),
+        };
+        let e = empty.find("chalk", 512).err().unwrap().to_string();
+        assert!(e.contains("no product model is installed in models"), "{e}");
+        let refused = Registry {
+            refused: vec![Refused {
+                id: "chalk-512".into(),
+                error: ModelError::Invalid {
+                    id: "chalk-512".into(),
+                    message: "bad".into(),
+                },
+            }],
+            ..empty
+        };
+        let e = refused.find("chalk", 512).err().unwrap().to_string();
+        assert!(
+            e.contains("refused at load") && e.contains("chalk-512"),
+            "{e}"
+        );
+    }
 }
