@@ -13,7 +13,7 @@ use prot2prot::pipeline::{self, RenderRequest};
 use prot2prot::sketch::SketchMode;
 use prot2prot::structure::{Filters, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
-use prot2prot::{encode, generator};
+use prot2prot::encode;
 
 #[derive(Parser)]
 #[command(name = "prot2prot", version, about = "Photorealistic images of macromolecules from PDB/mmCIF files", long_about = None)]
@@ -331,7 +331,6 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
             m.id, m.style, m.display_name, m.sizes, m.sketch_version, size
         );
     }
-    let _ = generator::ORT_LIB_NAME;
     Ok(())
 }
 
