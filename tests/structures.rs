@@ -287,3 +287,35 @@ ATOM 1 C CA ALA A 1 1e9 0.0 0.0 1.0 0.0 1
         "{e}"
     );
 }
+
+/// Truncations and corrupted bytes anywhere in real PDB and mmCIF files give
+/// a structure or a typed error, never a panic.
+#[test]
+fn damaged_files_never_panic() {
+    use std::io::Read;
+    let mut cif = Vec::new();
+    flate2::read::GzDecoder::new(
+        &std::fs::read(common::structure("train/1bd2.cif.gz")).unwrap()[..],
+    )
+    .read_to_end(&mut cif)
+    .unwrap();
+    let pdb = std::fs::read(common::structure("train/1a28.pdb.gz")).unwrap();
+    let mut plain = Vec::new();
+    flate2::read::GzDecoder::new(&pdb[..])
+        .read_to_end(&mut plain)
+        .unwrap();
+    for (name, data) in [("1bd2.cif", &cif), ("1a28.pdb", &plain)] {
+        let n = data.len();
+        for k in 1..120 {
+            let cut = n * k / 120;
+            let _ = bytes(&data[..cut], name);
+            let mut bad = data.clone();
+            // Deterministic byte damage spread over the file.
+            for j in 0..8 {
+                let at = (cut + j * 7919) % n;
+                bad[at] = [b'*', b'\n', b' ', b'-', b'9', 0xff, b'.', b'#'][j];
+            }
+            let _ = bytes(&bad, name);
+        }
+    }
+}
