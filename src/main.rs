@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
 use prot2prot::colorize::Colorize;
+use prot2prot::encode;
 use prot2prot::error::Error;
 use prot2prot::generator::SessionOptions;
 use prot2prot::models::{Manifest, Registry};
@@ -13,7 +14,6 @@ use prot2prot::pipeline::{self, RenderRequest};
 use prot2prot::sketch::SketchMode;
 use prot2prot::structure::{Filters, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
-use prot2prot::encode;
 
 #[derive(Parser)]
 #[command(name = "prot2prot", version, about = "Photorealistic images of macromolecules from PDB/mmCIF files", long_about = None)]
