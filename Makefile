@@ -42,9 +42,10 @@ test-model: build
 
 # The paired training set (sketch + three teacher renders per view, 512²)
 # under ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
-# run it in the background (training/README.md).
+# run it in the background (training/README.md). A failed test view (logged)
+# does not stop the train split; rerunning retries failed views.
 dataset: build training/.venv/.installed
-	training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100 --nice 15
+	-training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100 --nice 15
 	training/.venv/bin/python training/dataset/make_dataset.py --split train --views 1000 --nice 15
 
 lint:

@@ -85,6 +85,9 @@ def read_text(path: Path) -> str:
 
 
 def is_pdb_text(text: str) -> bool:
+    # mmCIF atom_site rows also start with "ATOM  ": rule mmCIF out first.
+    if text.lstrip().startswith("data_") or "\n_atom_site." in text[:500_000]:
+        return False
     return any(ln.startswith(("ATOM  ", "HETATM")) for ln in text.splitlines()[:5000])
 
 
