@@ -11,7 +11,7 @@ TEST_MODEL := target/test-model
 
 export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
 
-.PHONY: setup build run test test-model test-training dataset lint bench clean
+.PHONY: setup build run test test-model test-training dataset dataset-1024 train export lint bench clean
 
 # Python environment: the ONNX Runtime shared library (PyPI wheel) that the
 # Rust crate loads at run time, and the reference-check tooling.
@@ -48,6 +48,24 @@ dataset: build training/.venv/.installed
 	-training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100 --nice 15
 	training/.venv/bin/python training/dataset/make_dataset.py --split train --views 1000 --nice 15
 
+# 1024² teacher renders of the first test views: the evaluation set at that size.
+dataset-1024: build training/.venv/.installed
+	training/.venv/bin/python training/dataset/make_dataset.py --split test --size 1024 --views 8 --nice 15
+
+# One style's generator (resumable two-stage curriculum, hours of CPU; run it in
+# the background): `make train STYLE=chalk`, then `make export STYLE=chalk`
+# writes it into models/ and measures it (training/pix2pix/README.md).
+STYLE ?= chalk
+training/pix2pix/.venv/.installed: training/pix2pix/requirements.txt training/pix2pix/setup.sh
+	training/pix2pix/setup.sh
+	touch $@
+
+train: build training/pix2pix/.venv/.installed
+	nice -n 5 training/pix2pix/train_style.sh $(STYLE)
+
+export: build training/pix2pix/.venv/.installed
+	training/pix2pix/export_style.sh $(STYLE)
+
 lint:
 	cargo fmt --all -- --check
 	cargo clippy --locked --all-targets -- -D warnings
@@ -68,6 +86,7 @@ test-training: build training/.venv/.installed
 
 bench: setup
 	cargo bench --locked --bench sketch
+	cargo bench --locked --bench inference
 
 clean:
 	cargo clean

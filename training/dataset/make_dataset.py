@@ -235,18 +235,23 @@ def run_view(k: int, plan: dict, args, view_dir: Path) -> dict:
         return {"skipped": "no atoms drawn"}
     timings = {"sketch_s": round(t_sketch, 3)}
     renders = {}
-    for style in args.styles:
-        cmd = [sys.executable, str(RENDER), "--scene", str(view_dir / "scene.json"), "--style", style,
-               "--out", str(view_dir / f"{style}.png"), "--seed", str(plan["render_seed"]),
-               "--threads", str(args.threads), "--quiet", "--stats"]
-        if args.samples:
-            cmd += ["--samples", str(args.samples)]
-        t = time.perf_counter()
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        if p.returncode != 0:
-            raise RuntimeError(f"render {style} failed for view {k}: {p.stderr.strip()[-2000:]}")
-        stats = json.loads(p.stdout.strip().splitlines()[-1])
-        timings[f"{style}_s"] = round(time.perf_counter() - t, 3)
+    # All styles in one Blender process: the scene JSON is the only shared input.
+    cmd = [sys.executable, str(RENDER), "--scene", str(view_dir / "scene.json"), "--style", ",".join(args.styles),
+           "--out", str(view_dir / "{style}.png"), "--seed", str(plan["render_seed"]),
+           "--threads", str(args.threads), "--quiet", "--stats"]
+    if args.samples:
+        cmd += ["--samples", str(args.samples)]
+    t = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"render {','.join(args.styles)} failed for view {k}: {p.stderr.strip()[-2000:]}")
+    lines = [json.loads(line) for line in p.stdout.strip().splitlines() if line.startswith("{")]
+    if [r.get("style") for r in lines] != list(args.styles):
+        raise RuntimeError(f"render for view {k} reported {len(lines)} styles, expected {args.styles}")
+    timings["render_all_s"] = round(time.perf_counter() - t, 3)
+    for stats in lines:
+        style = stats["style"]
+        timings[f"{style}_s"] = stats["total_s"]
         renders[style] = {"file": f"{style}.png", "samples": stats["samples"], "render_s": stats["render_s"],
                           "focus_distance": stats["focus_distance"]}
     if inp.parent == view_dir:

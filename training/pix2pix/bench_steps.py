@@ -25,9 +25,10 @@ def main() -> None:
     ap.add_argument("--ngf", type=int, default=32)
     ap.add_argument("--upsample", default="nearest")
     ap.add_argument("--device", default="cpu")
+    ap.add_argument("--lambda-gan", type=float, default=1.0, help="0: L1 only, no discriminator")
     a = ap.parse_args()
     dev = torch.device(a.device)
-    print(f"batch {a.batch_size}, ngf {a.ngf}, upsample {a.upsample}, device {dev}, torch threads "
+    print(f"batch {a.batch_size}, ngf {a.ngf}, upsample {a.upsample}, lambda_gan {a.lambda_gan}, device {dev}, torch threads "
           f"{torch.get_num_threads()}")
     for size in (int(s) for s in a.sizes.split(",")):
         torch.manual_seed(0)
@@ -48,7 +49,7 @@ def main() -> None:
                 if dev.type == "cuda":
                     torch.cuda.synchronize()
                 t0, c0 = time.perf_counter(), time.process_time()
-                train_step(G, Dn, og, od, x, y, amp, 100.0)  # .item() inside synchronises
+                train_step(G, Dn, og, od, x, y, amp, 100.0, a.lambda_gan)  # .item() inside synchronises
                 if r >= 2:
                     wall[prec].append(time.perf_counter() - t0)
                     cpu[prec].append(time.process_time() - c0)

@@ -151,7 +151,7 @@ def main(argv=None) -> int:
     if not model_path.is_file():
         print(f"error: model file not found: {model_path}", file=sys.stderr)
         return 2
-    out_dir = args.out_dir or Path.home() / ".cache" / "prot2prot" / "eval" / model_id
+    out_dir = args.out_dir or Path.home() / ".cache" / "prot2prot" / "eval" / f"{model_id}-{size}"
     try:
         views = D.list_views(args.data_dir, args.split, args.source_size, style)[: args.max_views]
         sk, tg = D.load_arrays(views, args.split, args.source_size, size, style, cache_dir=args.cache_dir,
@@ -213,7 +213,12 @@ def main(argv=None) -> int:
     print(f"wrote {out_dir / 'report.json'} and {out_dir / 'contact_sheet.png'}")
 
     if args.write_quality:
-        entry["quality"] = quality
+        # One model may serve several sizes: results are kept per evaluated size.
+        q = entry.get("quality") if isinstance(entry.get("quality"), dict) else {}
+        q = q if "by_size" in q else {}
+        q.setdefault("by_size", {})[str(size)] = quality
+        q["by_size"] = dict(sorted(q["by_size"].items(), key=lambda kv: int(kv[0])))
+        entry["quality"] = q
         tmp = args.manifest.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(manifest, indent=2) + "\n")
         tmp.replace(args.manifest)

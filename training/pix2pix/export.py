@@ -168,7 +168,9 @@ def main(argv=None) -> int:
     ap.add_argument("--description", default=None)
     ap.add_argument("--fp16-weights", action="store_true",
                     help="store weights as float16 if the output stays within --fp16-tolerance of float32")
-    ap.add_argument("--fp16-tolerance", type=float, default=1e-4)
+    # Half a grey level: one 8-bit step is 2/255 in the model's [-1, 1] output.
+    ap.add_argument("--fp16-tolerance", type=float, default=1 / 255,
+                    help="max |diff| of the float16-weight model's output vs float32 on the golden input")
     ap.add_argument("--tolerance", type=float, default=1e-4, help="golden check tolerance written to the manifest")
     ap.add_argument("--golden-size", type=int, default=128, help="golden crop size (multiple of 128)")
     ap.add_argument("--golden-sketch", type=Path, default=None, help="sketch PNG for the golden input "
@@ -267,11 +269,15 @@ def export(args) -> int:
             "epochs": round(ck["step"] / spe, 3),
             "planned_steps": ck["schedule"]["const_steps"] + ck["schedule"]["decay_steps"],
             "train_wall_s": round(ck["wall_s"], 1),
+            # A warm start (e.g. the same style trained at 256² first): its steps and time add to the above.
+            "initialised_from": ck.get("init"),
             "device": cfg["device"], "bf16": cfg["bf16"],
             "data": {k: ck["data"][k] for k in ("n_train", "n_val", "split", "val_split", "source_size", "size",
                                                 "sketch_resize")},
             "hyperparameters": {"generator": f"unet_{multiple}", **arch, "norm": "instance", "ndf": cfg["ndf"],
-                                "discriminator": "patchgan_70", "gan_loss": "vanilla",
+                                "discriminator": "patchgan_70" if cfg.get("lambda_gan", 1.0) > 0 else None,
+                                "gan_loss": "vanilla" if cfg.get("lambda_gan", 1.0) > 0 else None,
+                                "lambda_gan": cfg.get("lambda_gan", 1.0),
                                 "batch_size": cfg["batch_size"], "lr": cfg["lr"], "beta1": cfg["beta1"],
                                 "lambda_l1": cfg["lambda_l1"], "epochs_const": cfg["epochs"],
                                 "epochs_decay": cfg["epochs_decay"], "jitter": cfg["jitter"], "flips": False,

@@ -4,6 +4,7 @@
     training/pix2pix/.venv/bin/python training/pix2pix/train.py --style chalk --size 512
     ... --resume                       # continue after an interruption
     ... --max-steps 30 --bf16          # short run (schedule unchanged)
+    ... --size 512 --init-from ~/.cache/prot2prot/runs/chalk-256   # warm start (curriculum)
 
 Recipe (pix2pix defaults as the paper used them, see README.md): U-Net
 generator (unet_128) with instance norm, 70x70 PatchGAN, vanilla GAN loss +
@@ -36,6 +37,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from PIL import Image
+from skimage.metrics import structural_similarity
 from tqdm import tqdm
 
 import data as D
@@ -47,7 +49,8 @@ CKPT_FORMAT = "prot2prot-pix2pix-ckpt-1"
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
 FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
-                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "epochs", "epochs_decay", "jitter", "seed")
+                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "epochs", "epochs_decay",
+                   "steps", "jitter", "seed")
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -75,14 +78,21 @@ def parse_args(argv=None) -> argparse.Namespace:
     g.add_argument("--lr", type=float, default=2e-4)
     g.add_argument("--beta1", type=float, default=0.5)
     g.add_argument("--lambda-l1", type=float, default=100.0)
+    g.add_argument("--lambda-gan", type=float, default=1.0,
+                   help="weight of the adversarial loss; 0 = L1 only, no discriminator (much cheaper steps)")
     g.add_argument("--epochs", type=int, default=1000, help="epochs at constant LR")
     g.add_argument("--epochs-decay", type=int, default=1000, help="epochs of linear LR decay to zero")
+    g.add_argument("--steps", type=int, default=None,
+                   help="planned steps in total, instead of --epochs/--epochs-decay (the last half decays the LR)")
     g.add_argument("--max-steps", type=int, default=None, help="stop after this many steps in total (schedule unchanged)")
     g.add_argument("--jitter", type=float, default=286 / 256, help="resize factor before the random crop (1 = off)")
     g.add_argument("--seed", type=int, default=0)
     g = ap.add_argument_group("run")
     g.add_argument("--run-dir", type=Path, default=None, help=f"default {DEFAULT_RUNS}/<style>-<size>")
     g.add_argument("--resume", action="store_true", help="continue from the latest checkpoint in --run-dir")
+    g.add_argument("--init-from", type=Path, default=None,
+                   help="start G and D from this checkpoint (file, or run directory: its latest) with a fresh "
+                        "optimiser and schedule, e.g. a run at a smaller size (the nets are fully convolutional)")
     g.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     g.add_argument("--bf16", action="store_true", help="bfloat16 autocast (CPU or CUDA)")
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = torch default)")
@@ -98,6 +108,10 @@ def parse_args(argv=None) -> argparse.Namespace:
         a.run_dir = DEFAULT_RUNS / f"{a.style}-{a.size}"
     if a.jitter < 1.0:
         ap.error("--jitter must be >= 1")
+    if a.steps is not None and a.steps < 1:
+        ap.error("--steps must be >= 1")
+    if a.init_from is not None and a.resume:
+        ap.error("--init-from starts a new run; it cannot be combined with --resume")
     return a
 
 
@@ -178,36 +192,46 @@ def preview(path: Path, sketch: torch.Tensor, target: torch.Tensor, fake: torch.
 
 
 def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, amp: dict,
-               lambda_l1: float) -> dict[str, float]:
-    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1)."""
+               lambda_l1: float, lambda_gan: float = 1.0) -> dict[str, float]:
+    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1).
+
+    lambda_gan 0 trains G on L1 alone and never runs D: measured here (bf16,
+    2 cores) 0.224 vs 0.268 s a step at 256², 0.62 vs 0.96 s at 512².
+    """
     bce = F.binary_cross_entropy_with_logits
     with torch.autocast(**amp):
         fake_b = G(real_a)
-    # Discriminator: real pairs -> 1, generated pairs -> 0 (halved, as in pix2pix).
-    for p in Dn.parameters():
-        p.requires_grad_(True)
-    opt_D.zero_grad(set_to_none=True)
-    with torch.autocast(**amp):
-        pred_fake = Dn(torch.cat([real_a, fake_b.detach()], 1)).float()
-        pred_real = Dn(torch.cat([real_a, real_b], 1)).float()
-    loss_d_fake = bce(pred_fake, torch.zeros_like(pred_fake))
-    loss_d_real = bce(pred_real, torch.ones_like(pred_real))
-    loss_d = 0.5 * (loss_d_fake + loss_d_real)
-    loss_d.backward()
-    opt_D.step()
-    # Generator: fool D, stay close to the teacher in L1.
-    for p in Dn.parameters():
-        p.requires_grad_(False)
+    out: dict[str, float] = {}
+    if lambda_gan > 0:
+        # Discriminator: real pairs -> 1, generated pairs -> 0 (halved, as in pix2pix).
+        for p in Dn.parameters():
+            p.requires_grad_(True)
+        opt_D.zero_grad(set_to_none=True)
+        with torch.autocast(**amp):
+            pred_fake = Dn(torch.cat([real_a, fake_b.detach()], 1)).float()
+            pred_real = Dn(torch.cat([real_a, real_b], 1)).float()
+        loss_d_fake = bce(pred_fake, torch.zeros_like(pred_fake))
+        loss_d_real = bce(pred_real, torch.ones_like(pred_real))
+        loss_d = 0.5 * (loss_d_fake + loss_d_real)
+        loss_d.backward()
+        opt_D.step()
+        out.update(D_real=loss_d_real.item(), D_fake=loss_d_fake.item())
+        for p in Dn.parameters():
+            p.requires_grad_(False)
+    # Generator: fool D (if any), stay close to the teacher in L1.
     opt_G.zero_grad(set_to_none=True)
-    with torch.autocast(**amp):
-        pred_fake = Dn(torch.cat([real_a, fake_b], 1)).float()
-    loss_g_gan = bce(pred_fake, torch.ones_like(pred_fake))
     loss_g_l1 = F.l1_loss(fake_b.float(), real_b) * lambda_l1
-    loss_g = loss_g_gan + loss_g_l1
+    loss_g = loss_g_l1
+    if lambda_gan > 0:
+        with torch.autocast(**amp):
+            pred_fake = Dn(torch.cat([real_a, fake_b], 1)).float()
+        loss_g_gan = bce(pred_fake, torch.ones_like(pred_fake))
+        loss_g = loss_g + lambda_gan * loss_g_gan
+        out["G_GAN"] = loss_g_gan.item()
     loss_g.backward()
     opt_G.step()
-    return {"G_GAN": loss_g_gan.item(), "G_L1": loss_g_l1.item(), "D_real": loss_d_real.item(),
-            "D_fake": loss_d_fake.item()}
+    out["G_L1"] = loss_g_l1.item()
+    return out
 
 
 # ------------------------------------------------------------------ main
@@ -268,16 +292,21 @@ def main(argv=None) -> int:
     init_weights(Dn)
     opt_G = torch.optim.Adam(G.parameters(), lr=args.lr, betas=(args.beta1, 0.999))
     opt_D = torch.optim.Adam(Dn.parameters(), lr=args.lr, betas=(args.beta1, 0.999))
-    const_steps, decay_steps = args.epochs * spe, args.epochs_decay * spe
+    if args.steps is not None:
+        const_steps = args.steps // 2
+        decay_steps = args.steps - const_steps
+    else:
+        const_steps, decay_steps = args.epochs * spe, args.epochs_decay * spe
 
     start_step, wall_s = 0, 0.0
+    init_info = None  # the warm-start checkpoint, kept in every checkpoint for provenance
     if args.resume:
         ck_path = existing[-1]
         ck = torch.load(ck_path, map_location="cpu", weights_only=False)
         if ck.get("format") != CKPT_FORMAT:
             log.error("%s is not a checkpoint of this trainer", ck_path)
             return 2
-        changed = {k: (ck["config"][k], getattr(args, k)) for k in FIXED_ON_RESUME if ck["config"].get(k) != getattr(args, k)}
+        changed = {k: (ck["config"].get(k), getattr(args, k)) for k in FIXED_ON_RESUME if ck["config"].get(k) != getattr(args, k)}
         if changed:
             log.error("--resume: these settings differ from the checkpoint (checkpoint, now): %s", changed)
             return 2
@@ -294,8 +323,34 @@ def main(argv=None) -> int:
         if device.type == "cuda" and ck["rng"].get("cuda") is not None:
             torch.cuda.set_rng_state(ck["rng"]["cuda"])
         start_step, wall_s = ck["step"], ck["wall_s"]
+        init_info = ck.get("init")
         log.info("resumed from %s at step %d", ck_path, start_step)
     else:
+        if args.init_from is not None:
+            src = args.init_from
+            if src.is_dir():
+                found = checkpoints(src)
+                if not found:
+                    log.error("--init-from: no checkpoint in %s", src / "checkpoints")
+                    return 2
+                src = found[-1]
+            if not src.is_file():
+                log.error("--init-from: %s does not exist", src)
+                return 2
+            ck = torch.load(src, map_location="cpu", weights_only=False)
+            if ck.get("format") != CKPT_FORMAT:
+                log.error("--init-from: %s is not a checkpoint of this trainer", src)
+                return 2
+            if ck["arch"] != arch:
+                log.error("--init-from: architecture differs (checkpoint %s, now %s)", ck["arch"], arch)
+                return 2
+            G.load_state_dict(ck["G"])
+            Dn.load_state_dict(ck["D"])
+            init_info = {"checkpoint": str(src), "step": ck["step"], "size": ck["config"]["size"],
+                         "wall_s": ck["wall_s"], "n_train": ck["data"]["n_train"]}
+            (run_dir / "init_from.json").write_text(json.dumps(init_info, indent=2) + "\n")
+            log.info("initialised G and D from %s (step %d at size %s)", src, ck["step"], ck["config"]["size"])
+            del ck
         (run_dir / "config.json").write_text(json.dumps({k: str(v) if isinstance(v, Path) else v
                                                          for k, v in vars(args).items()}, indent=2) + "\n")
 
@@ -329,7 +384,7 @@ def main(argv=None) -> int:
         return {"format": CKPT_FORMAT, "step": step, "wall_s": wall_s, "arch": arch,
                 "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
                 "schedule": {"const_steps": const_steps, "decay_steps": decay_steps, "steps_per_epoch": spe},
-                "data": data_info, "G": G.state_dict(), "D": Dn.state_dict(),
+                "data": data_info, "init": init_info, "G": G.state_dict(), "D": Dn.state_dict(),
                 "opt_G": opt_G.state_dict(), "opt_D": opt_D.state_dict(),
                 "sched_G": sched_G.state_dict(), "sched_D": sched_D.state_dict(),
                 "rng": {"torch": torch.get_rng_state(),
@@ -337,21 +392,27 @@ def main(argv=None) -> int:
                 "torch": torch.__version__, "git_commit": D.git_commit()}
 
     def validate(step: int) -> None:
+        # L1 in the training units and SSIM on 8-bit images as evaluate.py measures it, with the
+        # training time so far: the log is the quality-against-training-time curve.
         if not vviews:
             return
         G.eval()
-        total = 0.0
+        total, ssim = 0.0, 0.0
         with torch.no_grad(), torch.autocast(**amp):
             for i in range(len(vviews)):
                 a, b = batch_tensors(vsk, vtg, [i], args.size, 1.0, None)
                 fake = G(a.to(device)).float().cpu()
                 total += F.l1_loss(fake, b).item()
+                ssim += structural_similarity(np.asarray(vtg[i]), D.to_image_np(fake.numpy()), channel_axis=-1,
+                                              data_range=255)
                 if i == 0:
                     preview(run_dir / "previews" / f"step-{step:08d}.png", a[0], b[0], fake[0])
         G.train()
-        val_l1 = total / len(vviews)
-        log.info("step %d: validation L1 %.4f (%d held-out views)", step, val_l1, len(vviews))
-        jlog.write(type="val", step=step, val_l1=round(val_l1, 6), n=len(vviews))
+        val_l1, val_ssim = total / len(vviews), ssim / len(vviews)
+        log.info("step %d: validation L1 %.4f, SSIM %.4f (%d held-out views, %.0f s of training)",
+                 step, val_l1, val_ssim, len(vviews), wall_s)
+        jlog.write(type="val", step=step, val_l1=round(val_l1, 6), val_ssim=round(val_ssim, 5), n=len(vviews),
+                   wall_s=round(wall_s, 1))
 
     stop = {"sig": None}
 
@@ -377,7 +438,7 @@ def main(argv=None) -> int:
         real_a, real_b = batch_tensors(sk, tg, idx, args.size, args.jitter, step_rng(args.seed, step))
         real_a, real_b = real_a.to(device), real_b.to(device)
 
-        losses = train_step(G, Dn, opt_G, opt_D, real_a, real_b, amp, args.lambda_l1)
+        losses = train_step(G, Dn, opt_G, opt_D, real_a, real_b, amp, args.lambda_l1, args.lambda_gan)
         sched_G.step()
         sched_D.step()
         step += 1
@@ -401,9 +462,8 @@ def main(argv=None) -> int:
             jlog.write(type="train", step=step, epoch=round(step / spe, 4), lr=lr, s_per_step=round(t_int / n_int, 4),
                        cpu_s_per_step=round(c_int / n_int, 4),
                        **means)
-            log.info("step %d epoch %.2f lr %.3g  G_GAN %.4f G_L1 %.4f D_real %.4f D_fake %.4f  %.3f s/step",
-                     step, step / spe, lr, means["G_GAN"], means["G_L1"], means["D_real"], means["D_fake"],
-                     t_int / n_int)
+            log.info("step %d epoch %.2f lr %.3g  %s  %.3f s/step", step, step / spe, lr,
+                     " ".join(f"{k} {v:.4f}" for k, v in means.items()), t_int / n_int)
             acc, t_int, c_int, n_int = {}, 0.0, 0.0, 0
         if step % args.val_every == 0:
             validate(step)

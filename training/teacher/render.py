@@ -3,6 +3,10 @@
 paper's styles (simple_surf, chalk, chalk_shadow), or an alpha mask (mask).
 
     python render.py --scene scene.json --style chalk --out out.png [--samples N] [--seed S]
+    python render.py --scene scene.json --style chalk,chalk_shadow --out 'out-{style}.png'
+
+Several styles in one call share one Blender process (saves ~1 s of start-up
+per style); --stats then prints one JSON line per style, in order.
 
 Geometry comes only from the scene JSON written by `prot2prot sketch --scene-out`,
 so the render matches the sketch pixel for pixel. Atoms are a Geometry Nodes
@@ -488,36 +492,47 @@ def render(scene: Scene, style: Style, out: str, samples: int | None = None, see
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", required=True, help="scene JSON from `prot2prot sketch --scene-out`")
-    ap.add_argument("--style", required=True, choices=sorted(STYLES))
-    ap.add_argument("--out", required=True, help="output PNG (RGB on white; grey alpha for --style mask)")
+    ap.add_argument("--style", required=True,
+                    help=f"one of {', '.join(sorted(STYLES))}, or several separated by commas")
+    ap.add_argument("--out", required=True,
+                    help="output PNG (RGB on white; grey alpha for --style mask); with several styles it must "
+                         "contain {style}")
     ap.add_argument("--samples", type=int, default=None, help="Cycles samples (default: per style)")
     ap.add_argument("--seed", type=int, default=0, help="Cycles sampling seed (default 0)")
     ap.add_argument("--threads", type=int, default=0, help="render threads (0 = all cores)")
     ap.add_argument("--quiet", action="store_true", help="silence Blender's own log")
-    ap.add_argument("--stats", action="store_true", help="print timing/settings as one JSON line")
+    ap.add_argument("--stats", action="store_true", help="print timing/settings as one JSON line per style")
     a = ap.parse_args(argv)
     if a.samples is not None and a.samples < 1:
         ap.error("--samples must be >= 1")
+    styles = [s for s in a.style.split(",") if s]
+    unknown = [s for s in styles if s not in STYLES]
+    if not styles or unknown:
+        ap.error(f"--style: unknown style {', '.join(unknown) or '(none)'}; choose from {', '.join(sorted(STYLES))}")
+    if len(styles) > 1 and "{style}" not in a.out:
+        ap.error("--out must contain {style} when several styles are rendered")
     try:
         scene = load_scene(a.scene)
     except SceneError as e:
         sys.exit(f"error: {e}")
-    if a.quiet:
-        # Blender logs from C; redirect fd 1 while rendering, keep our own stdout.
-        saved = os.dup(1)
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)
-        try:
-            info = render(scene, STYLES[a.style], a.out, a.samples, a.seed, a.threads)
-        finally:
-            sys.stdout.flush()
-            os.dup2(saved, 1)
-            os.close(devnull)
-            os.close(saved)
-    else:
-        info = render(scene, STYLES[a.style], a.out, a.samples, a.seed, a.threads)
-    if a.stats:
-        print(json.dumps(info), flush=True)
+    for name in styles:
+        out = a.out.replace("{style}", name)
+        if a.quiet:
+            # Blender logs from C; redirect fd 1 while rendering, keep our own stdout.
+            saved = os.dup(1)
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 1)
+            try:
+                info = render(scene, STYLES[name], out, a.samples, a.seed, a.threads)
+            finally:
+                sys.stdout.flush()
+                os.dup2(saved, 1)
+                os.close(devnull)
+                os.close(saved)
+        else:
+            info = render(scene, STYLES[name], out, a.samples, a.seed, a.threads)
+        if a.stats:
+            print(json.dumps(info), flush=True)
 
 
 if __name__ == "__main__":

@@ -70,3 +70,22 @@ def test_bad_scene_is_rejected(tmp_path):
     p = subprocess.run([sys.executable, str(RENDER), "--scene", str(bad), "--style", "chalk", "--out", str(tmp_path / "x.png")],
                        capture_output=True, text=True)
     assert p.returncode != 0 and "unsupported scene version" in p.stderr
+
+
+def test_several_styles_in_one_process_match_single_renders(scene, tmp_path):
+    # The dataset renders all styles in one Blender process; the images must be
+    # the ones a separate process per style gives.
+    p = subprocess.run([sys.executable, str(RENDER), "--scene", str(scene), "--style", "chalk,simple_surf",
+                        "--out", str(tmp_path / "multi-{style}.png"), "--quiet", "--stats"],
+                       check=True, capture_output=True, text=True)
+    stats = [json.loads(line) for line in p.stdout.splitlines() if line.startswith("{")]
+    assert [s["style"] for s in stats] == ["chalk", "simple_surf"]
+    for style in ("chalk", "simple_surf"):
+        single = _render(scene, style, tmp_path / f"single-{style}.png")
+        assert np.array_equal(np.asarray(Image.open(tmp_path / f"multi-{style}.png")), single), style
+
+
+def test_several_styles_need_a_style_placeholder(scene, tmp_path):
+    p = subprocess.run([sys.executable, str(RENDER), "--scene", str(scene), "--style", "chalk,mask",
+                        "--out", str(tmp_path / "x.png")], capture_output=True, text=True)
+    assert p.returncode == 2 and "{style}" in p.stderr

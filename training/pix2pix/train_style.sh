@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Train one style's generator with the two-stage curriculum, resumably:
+#   stage 1: whole views downscaled to 256² (4x cheaper steps: shapes, shading, fog)
+#   stage 2: 512², warm-started from stage 1 (the nets are fully convolutional)
+# Rerun the same command after an interruption: a finished stage is skipped, an
+# unfinished one resumes from its latest checkpoint.
+#
+#   training/pix2pix/train_style.sh chalk
+#   STEPS_256=6000 STEPS_512=1500 THREADS=1 training/pix2pix/train_style.sh chalk_shadow
+#   DEVICE=cuda training/pix2pix/train_style.sh simple_surf     # same script on a GPU
+#
+# Defaults are the shipped models' recipe: L1 only (--lambda-gan 0; see README.md
+# for why at this compute budget), bf16 autocast, batch 1.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+py="$here/.venv/bin/python"
+style="${1:?usage: train_style.sh STYLE [train.py options for both stages]}"
+shift
+extra=("$@")  # e.g. --data-dir DIR --lambda-gan 1
+RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
+STEPS_256="${STEPS_256:-6000}"
+STEPS_512="${STEPS_512:-1500}"
+THREADS="${THREADS:-0}"
+DEVICE="${DEVICE:-cpu}"
+[ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
+
+stage() {
+    local size="$1" steps="$2"; shift 2
+    local dir="$RUNS/$style-$size"
+    if grep -q '"type": "done"' "$dir/log.jsonl" 2>/dev/null; then
+        echo "== $style $size²: finished earlier ($dir)"
+        return
+    fi
+    local start=("$@")
+    if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume); fi
+    echo "== $style $size²: $steps steps -> $dir"
+    "$py" "$here/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan 0 --device "$DEVICE" \
+        --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
+}
+
+stage 256 "$STEPS_256"
+stage 512 "$STEPS_512" --init-from "$RUNS/$style-256"
+echo "== $style trained: export with training/pix2pix/export_style.sh $style"
