@@ -46,6 +46,7 @@ test-model: build
 # does not stop the train split; rerunning retries failed views.
 dataset: build training/.venv/.installed
 	-training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100 --nice 15
+	-training/.venv/bin/python training/dataset/make_dataset.py --split nucleic --views 4 --nice 15
 	training/.venv/bin/python training/dataset/make_dataset.py --split train --views 1000 --nice 15
 
 # 1024² teacher renders of the first test views: the evaluation set at that size.

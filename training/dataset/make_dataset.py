@@ -58,6 +58,9 @@ log = logging.getLogger("make_dataset")
 # ----------------------------------------------------------------- structures
 
 
+NUCLEIC = ("train/1k5i_rna_solvated.pdb.gz",)
+
+
 def list_structures(root: Path, holdout: set[str], split: str) -> list[str]:
     files = []
     for sub in ("train", "examples"):
@@ -67,7 +70,12 @@ def list_structures(root: Path, holdout: set[str], split: str) -> list[str]:
     missing = sorted(holdout - set(files))
     if missing:
         raise SystemExit(f"error: hold-out entries not found under {root}: {missing}")
-    chosen = [f for f in files if (f in holdout) == (split == "test")]
+    if split == "nucleic":
+        # The only nucleic acid is a training structure (the dataset must show RNA to the model), so
+        # this split is new views of it: seen structure, unseen views, reported apart from `test`.
+        chosen = [f for f in files if f in NUCLEIC and f not in holdout]
+    else:
+        chosen = [f for f in files if (f in holdout) == (split == "test")]
     if not chosen:
         raise SystemExit(f"error: no {split} structures under {root}")
     return chosen
@@ -288,7 +296,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--views", type=int, required=True, help="number of views (view ids 0..N-1)")
     ap.add_argument("--first", type=int, default=0, help="first view id (to split work between runs)")
-    ap.add_argument("--split", choices=("train", "test"), default="train", help="train: all but the hold-out; test: hold-out only")
+    ap.add_argument("--split", choices=("train", "test", "nucleic"), default="train",
+                    help="train: all but the hold-out; test: hold-out only; nucleic: new views of the training RNA")
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--styles", default=",".join(STYLES), help=f"comma-separated subset of {','.join(STYLES)}")
     ap.add_argument("--samples", type=int, default=None, help="override per-style Cycles samples")

@@ -54,6 +54,9 @@ def parse_args(argv=None):
     ap.add_argument("--sketch-resize", choices=("native", "downscale"), default="native")
     ap.add_argument("--bin", type=Path, default=D.DEFAULT_BIN)
     ap.add_argument("--max-views", type=int, default=None)
+    ap.add_argument("--extra-split", default="nucleic",
+                    help="also measure this split (new views of a training structure, e.g. the only RNA) and "
+                         "report it apart; its views may fill the contact sheet's nucleic-acid row ('' = off)")
     ap.add_argument("--out-dir", type=Path, default=None, help="default ~/.cache/prot2prot/eval/<id>")
     ap.add_argument("--write-quality", action="store_true", help="store the results in the manifest entry")
     ap.add_argument("--threads", type=int, default=0, help="onnxruntime intra-op threads (0 = all cores)")
@@ -167,16 +170,34 @@ def main(argv=None) -> int:
     if overlap:
         print(f"warning: {len(overlap)} {args.split} structures also occur in train: {overlap[:5]}", file=sys.stderr)
 
+    extra_views, esk, etg = [], None, None
+    if args.extra_split:
+        try:
+            extra_views = D.list_views(args.data_dir, args.extra_split, args.source_size, style)
+            esk, etg = D.load_arrays(extra_views, args.extra_split, args.source_size, size, style,
+                                     cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin,
+                                     progress=tqdm)
+        except D.DataError:
+            extra_views = []  # optional: not built at this size
+
     sess = make_session(model_path, args.threads)
-    rows, images = [], {}
-    for i, v in enumerate(tqdm(views, desc=f"{model_id} on {args.split}", unit="view")):
-        x = D.to_tensor_np(np.asarray(sk[i]))
-        out = D.to_image_np(sess.run(["render"], {"sketch": x})[0])
-        teacher = np.asarray(tg[i])
-        ssim, psnr = metrics(teacher, out)
-        rows.append({"view": v.id, "structure": v.meta["structure"], "dist": round(v.dist, 2),
-                     "bucket": v.bucket, "nucleic": D.is_nucleic(v), "ssim": round(ssim, 5), "psnr_db": round(psnr, 3)})
-        images[i] = (np.asarray(sk[i]), teacher, out)
+
+    def measure(vs, sks, tgs, split):
+        out_rows, out_images = [], []
+        for i, v in enumerate(tqdm(vs, desc=f"{model_id} on {split}", unit="view")):
+            x = D.to_tensor_np(np.asarray(sks[i]))
+            out = D.to_image_np(sess.run(["render"], {"sketch": x})[0])
+            teacher = np.asarray(tgs[i])
+            ssim, psnr = metrics(teacher, out)
+            out_rows.append({"view": v.id, "split": split, "structure": v.meta["structure"], "dist": round(v.dist, 2),
+                             "bucket": v.bucket, "nucleic": D.is_nucleic(v), "ssim": round(ssim, 5),
+                             "psnr_db": round(psnr, 3)})
+            out_images.append((np.asarray(sks[i]), teacher, out))
+        return out_rows, out_images
+
+    rows, imgs = measure(views, sk, tg, args.split)
+    images = dict(enumerate(imgs))
+    extra_rows, extra_imgs = measure(extra_views, esk, etg, args.extra_split) if extra_views else ([], [])
 
     # Contact-sheet rows: closest, farthest, a nucleic acid, median distance (distinct views).
     order = sorted(range(len(rows)), key=lambda i: (rows[i]["dist"], rows[i]["view"]))
@@ -189,7 +210,15 @@ def main(argv=None) -> int:
     for why, i in cands:
         if i not in [p[1] for p in picks]:
             picks.append((why, i))
-    contact_sheet(out_dir / "contact_sheet.png", picks, rows, images, args.sheet_tile)
+    sheet_rows = list(rows)
+    enuc = [j for j, r in enumerate(extra_rows) if r["nucleic"]]
+    if not nuc and enuc:
+        # No held-out nucleic acid exists: show a new view of the training RNA, labelled as such.
+        j = enuc[0]
+        sheet_rows.append(extra_rows[j])
+        images[len(sheet_rows) - 1] = extra_imgs[j]
+        picks.insert(2, (f"nucleic acid ({args.extra_split} split: structure seen in training)", len(sheet_rows) - 1))
+    contact_sheet(out_dir / "contact_sheet.png", picks, sheet_rows, images, args.sheet_tile)
 
     sizes = [int(s) for s in args.timing_sizes.split(",") if s.strip()]
     quality = {
@@ -200,11 +229,15 @@ def main(argv=None) -> int:
         "by_distance": {name: summary([r for r in rows if r["bucket"] == name]) for name, _, _ in D.BUCKETS},
         "nucleic_acid": summary([r for r in rows if r["nucleic"]]),
     }
+    if extra_rows:
+        quality[f"{args.extra_split}_split"] = {
+            **summary(extra_rows), "note": "new views of structures that are in the training split"}
     if sizes:
         quality["onnxruntime_python_s"] = timings(sess, sizes, args.timing_runs)
         quality["timing_machine"] = {"cpus": os.cpu_count(), "intra_op_threads": args.threads or "all"}
-    report = {"model": model_id, "file": str(model_path), "quality": quality, "views": rows,
-              "contact_sheet_rows": [{"why": w, "view": rows[i]["view"]} for w, i in picks]}
+    report = {"model": model_id, "file": str(model_path), "quality": quality, "views": rows + extra_rows,
+              "contact_sheet_rows": [{"why": w, "view": sheet_rows[i]["view"], "split": sheet_rows[i]["split"]}
+                                     for w, i in picks]}
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     print(f"{model_id} on {args.split} ({len(rows)} views at {size}²): SSIM {quality['ssim']:.4f}, "
