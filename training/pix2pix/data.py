@@ -165,7 +165,8 @@ def _cached(path: Path, build) -> np.ndarray:
         return np.load(path, mmap_mode="r")
     arr = build()
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npy")
+    # Per-process temporary name: runs of several styles build the shared sketch cache at once.
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
     np.save(tmp, arr)
     os.replace(tmp, path)  # atomic: an interrupted build never leaves a half cache
     return np.load(path, mmap_mode="r")
