@@ -74,6 +74,7 @@ lint:
 test: setup lint test-model
 	cargo test --locked --release
 	$(BIN) verify --models $(TEST_MODEL)
+	$(BIN) verify --models models
 	$(MAKE) test-training
 
 # The Blender teacher: silhouette agreement with the sketch, white

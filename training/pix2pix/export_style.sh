@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Export one style's trained 512² generator into models/ (fp16-stored weights when
-# the output stays within half a grey level), serving 256, 512 and 1024, then
-# measure it on the held-out test split at each size and store the results in
-# its manifest entry. Sizes without test views (e.g. no 1024² teacher renders
+# Export one style's two trained generators into models/ (fp16-stored weights when
+# the output stays within half a grey level): <style>-256 serves 256,
+# <style>-512 serves 512 and 1024; then measure them on the held-out test split
+# at each size and store the results in their manifest entries. Sizes without test views (e.g. no 1024² teacher renders
 # yet) are reported and skipped.
 #
 #   training/pix2pix/export_style.sh chalk
@@ -16,16 +16,22 @@ MODELS="${MODELS:-$repo/models}"
 DATA="${PROT2PROT_DATA:-$HOME/.cache/prot2prot/dataset}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 
-"$py" "$here/export.py" --checkpoint "$RUNS/$style-512" --manifest "$MODELS/manifest.json" --id "$style" \
-    --sizes 256,512,1024 --fp16-weights
+# Per-size models, as in the paper: the 256² stage serves 256 (it measured better
+# there than the 512² model), the 512² stage serves 512 and 1024.
+"$py" "$here/export.py" --checkpoint "$RUNS/$style-256" --manifest "$MODELS/manifest.json" --id "$style-256" \
+    --sizes 256 --fp16-weights
+"$py" "$here/export.py" --checkpoint "$RUNS/$style-512" --manifest "$MODELS/manifest.json" --id "$style-512" \
+    --sizes 512,1024 --fp16-weights
 for size in 256 512 1024; do
     source=$(( size < 512 ? 512 : size ))
+    id="$style-$(( size < 512 ? 256 : 512 ))"
     if ! compgen -G "$DATA/test/$source/views/*/meta.json" >/dev/null; then
-        echo "== $style $size²: no test views at $DATA/test/$source, not evaluated"
+        echo "== $id $size²: no test views at $DATA/test/$source, not evaluated"
         continue
     fi
     timing=""
-    [ "$size" = 512 ] && timing="256,512,1024"
-    "$py" "$here/evaluate.py" --manifest "$MODELS/manifest.json" --id "$style" --size "$size" \
+    [ "$size" = 256 ] && timing="256"
+    [ "$size" = 512 ] && timing="512,1024"
+    "$py" "$here/evaluate.py" --manifest "$MODELS/manifest.json" --id "$id" --size "$size" \
         --source-size "$source" --data-dir "$DATA" --timing-sizes "$timing" --timing-runs 7 --write-quality
 done
