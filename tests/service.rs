@@ -331,19 +331,29 @@ async fn every_error_status_is_problem_json() {
     .await;
     assert!(b["detail"].as_str().unwrap().contains("9ZZZ"));
     problem(c.get(s.url("/v2/nothing")).send().await.unwrap(), 404).await;
-    // 413: body over the limit.
-    let big = std::fs::read(common::structure("examples/5iy4.pdb")).unwrap();
-    let form =
-        reqwest::multipart::Form::new().part("structure", reqwest::multipart::Part::bytes(big));
-    problem(
-        c.post(s.url("/v1/render"))
-            .multipart(form)
-            .send()
-            .await
-            .unwrap(),
-        413,
-    )
-    .await;
+    // 413: body over the limit. Declared by Content-Length, it is refused before
+    // the body is read; a client still uploading would see a closed socket, so
+    // this request sends only the head (raw TCP) and reads the answer.
+    {
+        use tokio::io::{AsyncReadExt, AsyncWriteExt};
+        let addr = s
+            .url("")
+            .trim_start_matches("http://")
+            .trim_end_matches('/')
+            .to_string();
+        let mut tcp = tokio::net::TcpStream::connect(&addr).await.unwrap();
+        let head = format!(
+            "POST /v1/render HTTP/1.1\r\nhost: {addr}\r\ncontent-type: application/json\r\n\
+             content-length: 5000000\r\nconnection: close\r\n\r\n"
+        );
+        tcp.write_all(head.as_bytes()).await.unwrap();
+        let mut raw = Vec::new();
+        tcp.read_to_end(&mut raw).await.unwrap();
+        let text = String::from_utf8_lossy(&raw);
+        assert!(text.starts_with("HTTP/1.1 413"), "{text}");
+        assert!(text.contains("application/problem+json"), "{text}");
+        assert!(text.contains("the limit is 200000 bytes"), "{text}");
+    }
     // 415: wrong media type.
     let r = c
         .post(s.url("/v1/render"))

@@ -48,22 +48,27 @@ pub async fn render_get(
 }
 
 async fn read_body(state: &Shared, body: Body) -> Result<Bytes, Problem> {
-    axum::body::to_bytes(body, state.config.max_body_bytes)
-        .await
-        .map_err(|e| {
-            let too_large = std::error::Error::source(&e)
-                .is_some_and(|s| s.is::<http_body_util::LengthLimitError>());
-            if too_large {
-                Problem::new(
-                    StatusCode::PAYLOAD_TOO_LARGE,
-                    "body-too-large",
-                    "Request body too large",
-                    format!("the limit is {} bytes", state.config.max_body_bytes),
-                )
-            } else {
-                Problem::bad_request(format!("cannot read the request body: {e}"))
-            }
-        })
+    let limit = state.config.max_body_bytes;
+    let too_large = || {
+        Problem::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "body-too-large",
+            "Request body too large",
+            format!("the limit is {limit} bytes"),
+        )
+    };
+    // A declared Content-Length over the limit is refused before any byte is read.
+    if axum::body::HttpBody::size_hint(&body).lower() > limit as u64 {
+        return Err(too_large());
+    }
+    axum::body::to_bytes(body, limit).await.map_err(|e| {
+        if std::error::Error::source(&e).is_some_and(|s| s.is::<http_body_util::LengthLimitError>())
+        {
+            too_large()
+        } else {
+            Problem::bad_request(format!("cannot read the request body: {e}"))
+        }
+    })
 }
 
 async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptions), Problem> {
