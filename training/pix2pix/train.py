@@ -173,6 +173,15 @@ def checkpoints(run_dir: Path) -> list[Path]:
     return sorted((run_dir / "checkpoints").glob("ckpt-*.pt"))
 
 
+def read_checkpoint(path: Path) -> dict | None:
+    """A checkpoint of this trainer, or None (logged) if the file is something else."""
+    ck = torch.load(path, map_location="cpu", weights_only=False)
+    if ck.get("format") != CKPT_FORMAT:
+        log.error("%s is not a checkpoint of this trainer", path)
+        return None
+    return ck
+
+
 def save_checkpoint(run_dir: Path, state: dict, keep: int) -> Path:
     d = run_dir / "checkpoints"
     d.mkdir(parents=True, exist_ok=True)
@@ -302,9 +311,8 @@ def main(argv=None) -> int:
     init_info = None  # the warm-start checkpoint, kept in every checkpoint for provenance
     if args.resume:
         ck_path = existing[-1]
-        ck = torch.load(ck_path, map_location="cpu", weights_only=False)
-        if ck.get("format") != CKPT_FORMAT:
-            log.error("%s is not a checkpoint of this trainer", ck_path)
+        ck = read_checkpoint(ck_path)
+        if ck is None:
             return 2
         changed = {k: (ck["config"].get(k), getattr(args, k)) for k in FIXED_ON_RESUME if ck["config"].get(k) != getattr(args, k)}
         if changed:
@@ -337,9 +345,8 @@ def main(argv=None) -> int:
             if not src.is_file():
                 log.error("--init-from: %s does not exist", src)
                 return 2
-            ck = torch.load(src, map_location="cpu", weights_only=False)
-            if ck.get("format") != CKPT_FORMAT:
-                log.error("--init-from: %s is not a checkpoint of this trainer", src)
+            ck = read_checkpoint(src)
+            if ck is None:
                 return 2
             if ck["arch"] != arch:
                 log.error("--init-from: architecture differs (checkpoint %s, now %s)", ck["arch"], arch)
