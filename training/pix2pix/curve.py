@@ -5,9 +5,11 @@ training runs (log.jsonl, written by train.py): a Markdown table per style.
     training/pix2pix/.venv/bin/python training/pix2pix/curve.py chalk
     ... curve.py simple_surf chalk chalk_shadow --runs ~/.cache/prot2prot/runs
 
-For each style the runs <style>-256 and <style>-512 (the curriculum of
-train_style.sh) are read in that order; training time is cumulative over both.
-Validation SSIM is measured at the run's own size on the held-out split.
+For each style the run <style>-<size> (default 512) is read together with the
+runs it was warm-started from (init_from.json, written by train.py --init-from),
+oldest first: e.g. the 256² and 512² stages of train_style.sh, then a
+continuation run (INIT_RUNS). Steps and training time are cumulative over the
+chain. Validation SSIM is measured at each run's own size on the held-out split.
 """
 
 from __future__ import annotations
@@ -36,19 +38,33 @@ def records(run: Path) -> list[dict]:
     return list({r["step"]: r for r in out}.values())
 
 
+def lineage(run: Path) -> list[Path]:
+    """The run and the runs it was warm-started from, oldest first."""
+    chain, seen = [], set()
+    while run.is_dir() and run.resolve() not in seen:
+        seen.add(run.resolve())
+        chain.append(run)
+        init = run / "init_from.json"
+        if not init.is_file():
+            break
+        ck = Path(json.loads(init.read_text())["checkpoint"])
+        run = ck.parent.parent if ck.parent.name == "checkpoints" else ck  # .../<run>/checkpoints/ckpt-N.pt
+    return chain[::-1]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("styles", nargs="+")
     ap.add_argument("--runs", type=Path, default=DEFAULT_RUNS)
-    ap.add_argument("--sizes", default="256,512", help="curriculum stages in order")
+    ap.add_argument("--size", type=int, default=512, help="the final run is <runs>/<style>-<size>")
     a = ap.parse_args(argv)
     found = False
     for style in a.styles:
         rows, offset_s, offset_steps = [], 0.0, 0
-        for size in a.sizes.split(","):
-            recs = sorted(records(a.runs / f"{style}-{size}"), key=lambda r: r["step"])
+        for run in lineage(a.runs / f"{style}-{a.size}"):
+            recs = sorted(records(run), key=lambda r: r["step"])
             for r in recs:
-                rows.append((size, offset_steps + r["step"], (offset_s + r["wall_s"]) / 60, r["val_ssim"], r["val_l1"]))
+                rows.append((run.name, offset_steps + r["step"], (offset_s + r["wall_s"]) / 60, r["val_ssim"], r["val_l1"]))
             if recs:
                 offset_s += recs[-1]["wall_s"]
                 offset_steps += recs[-1]["step"]
@@ -56,10 +72,10 @@ def main(argv=None) -> int:
             print(f"{style}: no validation records under {a.runs}", file=sys.stderr)
             continue
         found = True
-        print(f"\n{style}\n\n| stage | step (cumulative) | training time (min) | val SSIM | val L1 |")
+        print(f"\n{style}\n\n| run | step (cumulative) | training time (min) | val SSIM | val L1 |")
         print("| --- | --- | --- | --- | --- |")
-        for size, step, minutes, ssim, l1 in rows:
-            print(f"| {size}² | {step} | {minutes:.1f} | {ssim:.4f} | {l1:.4f} |")
+        for name, step, minutes, ssim, l1 in rows:
+            print(f"| {name} | {step} | {minutes:.1f} | {ssim:.4f} | {l1:.4f} |")
     return 0 if found else 1
 
 

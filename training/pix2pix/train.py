@@ -354,7 +354,8 @@ def main(argv=None) -> int:
             G.load_state_dict(ck["G"])
             Dn.load_state_dict(ck["D"])
             init_info = {"checkpoint": str(src), "step": ck["step"], "size": ck["config"]["size"],
-                         "wall_s": ck["wall_s"], "n_train": ck["data"]["n_train"]}
+                         "wall_s": ck["wall_s"], "n_train": ck["data"]["n_train"],
+                         "initialised_from": ck.get("init")}  # the whole warm-start chain
             (run_dir / "init_from.json").write_text(json.dumps(init_info, indent=2) + "\n")
             log.info("initialised G and D from %s (step %d at size %s)", src, ck["step"], ck["config"]["size"])
             del ck

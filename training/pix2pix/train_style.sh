@@ -8,6 +8,11 @@
 #   training/pix2pix/train_style.sh chalk
 #   STEPS_256=6000 STEPS_512=1500 THREADS=1 training/pix2pix/train_style.sh chalk_shadow
 #   DEVICE=cuda training/pix2pix/train_style.sh simple_surf     # same script on a GPU
+#   RUNS=~/.cache/prot2prot/runs-v2 INIT_RUNS=~/.cache/prot2prot/runs STEPS_256=1000 STEPS_512=1200 \
+#       training/pix2pix/train_style.sh chalk --lr 1e-4    # continue earlier runs (e.g. on a grown dataset)
+#
+# INIT_RUNS: each stage warm-starts from $INIT_RUNS/<style>-<size> instead of
+# stage 2 from stage 1; the manifest's provenance keeps the whole chain.
 #
 # Defaults are the shipped models' recipe: L1 only (--lambda-gan 0; see README.md
 # for why at this compute budget), bf16 autocast, batch 1.
@@ -22,6 +27,7 @@ STEPS_256="${STEPS_256:-6000}"
 STEPS_512="${STEPS_512:-1500}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
+INIT_RUNS="${INIT_RUNS:-}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 
 stage() {
@@ -38,6 +44,11 @@ stage() {
         --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
 }
 
-stage 256 "$STEPS_256"
-stage 512 "$STEPS_512" --init-from "$RUNS/$style-256"
+if [ -n "$INIT_RUNS" ]; then
+    stage 256 "$STEPS_256" --init-from "$INIT_RUNS/$style-256"
+    stage 512 "$STEPS_512" --init-from "$INIT_RUNS/$style-512"
+else
+    stage 256 "$STEPS_256"
+    stage 512 "$STEPS_512" --init-from "$RUNS/$style-256"
+fi
 echo "== $style trained: export with training/pix2pix/export_style.sh $style"
