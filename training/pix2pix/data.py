@@ -32,7 +32,7 @@ from PIL import Image
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
-DEFAULT_DATA_DIR = Path(os.environ.get("PROT2PROT_DATA", Path.home() / ".cache" / "prot2prot" / "dataset"))
+DEFAULT_DATA_DIR = Path(os.environ.get("PROT2PROT_DATASET", Path.home() / ".cache" / "prot2prot" / "dataset"))
 DEFAULT_CACHE_DIR = Path.home() / ".cache" / "prot2prot" / "pix2pix-cache"
 DEFAULT_BIN = REPO / "target" / "release" / "prot2prot"
 STYLES = ("simple_surf", "chalk", "chalk_shadow")

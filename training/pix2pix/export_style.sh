@@ -6,6 +6,7 @@
 # yet) are reported and skipped.
 #
 #   training/pix2pix/export_style.sh chalk
+#   RUNS=~/.cache/prot2prot/runs-v2 STAGES=512 training/pix2pix/export_style.sh chalk   # only <style>-512
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
@@ -13,18 +14,26 @@ py="$here/.venv/bin/python"
 style="${1:?usage: export_style.sh STYLE (simple_surf, chalk or chalk_shadow)}"
 RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
 MODELS="${MODELS:-$repo/models}"
-DATA="${PROT2PROT_DATA:-$HOME/.cache/prot2prot/dataset}"
+DATA="${PROT2PROT_DATASET:-$HOME/.cache/prot2prot/dataset}"
+STAGES="${STAGES:-256 512}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
+want() { [[ " $STAGES " == *" $1 "* ]]; }
 
 # Per-size models, as in the paper: the 256² stage serves 256 (it measured better
 # there than the 512² model), the 512² stage serves 512 and 1024.
-"$py" "$here/export.py" --checkpoint "$RUNS/$style-256" --manifest "$MODELS/manifest.json" --id "$style-256" \
-    --sizes 256 --fp16-weights
-"$py" "$here/export.py" --checkpoint "$RUNS/$style-512" --manifest "$MODELS/manifest.json" --id "$style-512" \
-    --sizes 512,1024 --fp16-weights
+if want 256; then
+    "$py" "$here/export.py" --checkpoint "$RUNS/$style-256" --manifest "$MODELS/manifest.json" --id "$style-256" \
+        --sizes 256 --fp16-weights
+fi
+if want 512; then
+    "$py" "$here/export.py" --checkpoint "$RUNS/$style-512" --manifest "$MODELS/manifest.json" --id "$style-512" \
+        --sizes 512,1024 --fp16-weights
+fi
 for size in 256 512 1024; do
     source=$(( size < 512 ? 512 : size ))
-    id="$style-$(( size < 512 ? 256 : 512 ))"
+    stage=$(( size < 512 ? 256 : 512 ))
+    id="$style-$stage"
+    want "$stage" || continue
     if ! compgen -G "$DATA/test/$source/views/*/meta.json" >/dev/null; then
         echo "== $id $size²: no test views at $DATA/test/$source, not evaluated"
         continue

@@ -13,6 +13,7 @@
 #
 # INIT_RUNS: each stage warm-starts from $INIT_RUNS/<style>-<size> instead of
 # stage 2 from stage 1; the manifest's provenance keeps the whole chain.
+# STAGES="512" runs only that stage (default "256 512").
 #
 # Defaults are the shipped models' recipe: L1 only (--lambda-gan 0; see README.md
 # for why at this compute budget), bf16 autocast, batch 1.
@@ -28,11 +29,13 @@ STEPS_512="${STEPS_512:-1500}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
 INIT_RUNS="${INIT_RUNS:-}"
+STAGES="${STAGES:-256 512}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 
 stage() {
     local size="$1" steps="$2"; shift 2
     local dir="$RUNS/$style-$size"
+    [[ " $STAGES " == *" $size "* ]] || return 0
     if grep -q '"type": "done"' "$dir/log.jsonl" 2>/dev/null; then
         echo "== $style $size²: finished earlier ($dir)"
         return
