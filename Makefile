@@ -44,10 +44,13 @@ test-model: build
 # under ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
 # run it in the background (training/README.md). A failed test view (logged)
 # does not stop the train split; rerunning retries failed views.
+# TRAIN_VIEWS=600 is the set the shipped models were trained on; a larger
+# value extends it (view ids are a prefix-stable sequence).
+TRAIN_VIEWS ?= 600
 dataset: build training/.venv/.installed
 	-training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100 --nice 15
 	-training/.venv/bin/python training/dataset/make_dataset.py --split nucleic --views 4 --nice 15
-	training/.venv/bin/python training/dataset/make_dataset.py --split train --views 1000 --nice 15
+	training/.venv/bin/python training/dataset/make_dataset.py --split train --views $(TRAIN_VIEWS) --nice 15
 
 # 1024² teacher renders of the first test views: the evaluation set at that size.
 dataset-1024: build training/.venv/.installed

@@ -21,7 +21,9 @@ def main(argv=None) -> int:
                     default=Path(os.environ.get("PROT2PROT_DATASET", "~/.cache/prot2prot/dataset")).expanduser())
     a = ap.parse_args(argv)
     found = False
-    for split_dir in sorted(p for p in a.data_dir.iterdir() if p.is_dir() and p.name in ("train", "test")):
+    all_views, all_bytes, all_s = 0, 0, 0.0
+    splits = [a.data_dir / s for s in ("train", "test", "nucleic") if (a.data_dir / s).is_dir()]
+    for split_dir in splits:
         for size_dir in sorted((p for p in split_dir.iterdir() if p.name.isdigit()), key=lambda p: int(p.name)):
             metas = [json.loads(m.read_text()) for m in sorted((size_dir / "views").glob("*/meta.json"))]
             metas = [m for m in metas if "renders" in m]
@@ -33,6 +35,7 @@ def main(argv=None) -> int:
             dists = [m["viewport"]["dist"] for m in metas]
             buckets = Counter("close" if d < 100 else "mid" if d < 250 else "far" for d in dists)
             total_s = sum(sum(v for k, v in m["timings"].items() if k != "render_all_s") for m in metas)
+            all_views, all_bytes, all_s = all_views + len(metas), all_bytes + nbytes, all_s + total_s
             print(f"{split_dir.name}/{size_dir.name}: {len(metas)} views of {len(structures)} structures, "
                   f"{nbytes / 2**20:.0f} MiB, {total_s / 3600:.2f} h of sketch + render wall time")
             print(f"  distance {min(dists):.0f}-{max(dists):.0f} Å: " +
@@ -53,6 +56,7 @@ def main(argv=None) -> int:
     if not found:
         print(f"no finished views under {a.data_dir}")
         return 1
+    print(f"total: {all_views} views, {all_bytes / 2**20:.0f} MiB, {all_s / 3600:.2f} h of sketch + render wall time")
     return 0
 
 
