@@ -154,6 +154,14 @@ def crop_centre(img: np.ndarray, size: int) -> np.ndarray:
     return np.ascontiguousarray(img[y0:y0 + size, x0:x0 + size])
 
 
+def chain_totals(ck: dict) -> dict:
+    """Steps and training time summed over the warm-start chain (train.py's nested init records)."""
+    steps, wall, init = ck["step"], ck["wall_s"], ck.get("init")
+    while init:
+        steps, wall, init = steps + init["step"], wall + init["wall_s"], init.get("initialised_from")
+    return {"total_steps": steps, "total_train_wall_s": round(wall, 1)}
+
+
 def sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -271,6 +279,7 @@ def export(args) -> int:
             "train_wall_s": round(ck["wall_s"], 1),
             # A warm start (e.g. the same style trained at 256² first): its steps and time add to the above.
             "initialised_from": ck.get("init"),
+            **chain_totals(ck),
             "device": cfg["device"], "bf16": cfg["bf16"],
             "data": {k: ck["data"][k] for k in ("n_train", "n_val", "split", "val_split", "source_size", "size",
                                                 "sketch_resize")},
