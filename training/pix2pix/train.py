@@ -62,6 +62,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     g.add_argument("--data-dir", type=Path, default=D.DEFAULT_DATA_DIR)
     g.add_argument("--source-size", type=int, default=512, help="size of the dataset's views")
     g.add_argument("--split", default="train")
+    g.add_argument("--max-views", type=int, default=None,
+                   help="train on the first N views only (view ids are prefix-stable: reproduces a run made "
+                        "while the split was growing)")
     g.add_argument("--val-split", default="test", help="held-out split for validation L1 (skipped if absent)")
     g.add_argument("--cache-dir", type=Path, default=D.DEFAULT_CACHE_DIR)
     g.add_argument("--sketch-resize", choices=("native", "downscale"), default="native",
@@ -273,6 +276,10 @@ def main(argv=None) -> int:
     # ---- data
     try:
         views = D.list_views(args.data_dir, args.split, args.source_size, args.style)
+        if args.max_views is not None:
+            if args.max_views < 1:
+                raise D.DataError(f"--max-views must be at least 1, got {args.max_views}")
+            views = views[: args.max_views]
         sk, tg = D.load_arrays(views, args.split, args.source_size, args.size, args.style,
                                cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin,
                                progress=tqdm)
@@ -379,7 +386,7 @@ def main(argv=None) -> int:
     data_info = {"n_train": n, "n_val": len(vviews), "split": args.split, "val_split": args.val_split,
                  "source_size": args.source_size, "size": args.size, "sketch_version": D.sketch_version(views),
                  "sketch_resize": args.sketch_resize if args.size != args.source_size else "none",
-                 "data_dir": str(args.data_dir)}
+                 "data_dir": str(args.data_dir), "view_ids": f"{views[0].id}-{views[-1].id}"}
     n_params = sum(p.numel() for p in G.parameters())
     log.info("style %s, size %d, %d training views (%d steps/epoch), %d validation views; G %.2fM params, "
              "device %s, bf16 %s, threads %d; steps %d -> %d of %d",
