@@ -64,7 +64,8 @@ def main(argv=None) -> int:
         for run in lineage(a.runs / f"{style}-{a.size}"):
             recs = sorted(records(run), key=lambda r: r["step"])
             for r in recs:
-                rows.append((run.name, offset_steps + r["step"], (offset_s + r["wall_s"]) / 60, r["val_ssim"], r["val_l1"]))
+                rows.append((f"{run.parent.name}/{run.name}", offset_steps + r["step"],
+                             (offset_s + r["wall_s"]) / 60, r["val_ssim"], r["val_l1"]))
             if recs:
                 offset_s += recs[-1]["wall_s"]
                 offset_steps += recs[-1]["step"]

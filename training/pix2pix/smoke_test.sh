@@ -51,7 +51,7 @@ echo "== warm start (continuation run) and the quality curve over the chain"
 run train.py --style chalk --size 256 "${common[@]}" --run-dir "$S/runs-v2/chalk-256" --bf16 --max-steps 6 \
     --log-every 3 --val-every 6 --init-from "$S/runs/chalk-256" 2>/dev/null
 run curve.py chalk --runs "$S/runs-v2" --size 256 | tee "$S/curve.md"
-grep -q '^| chalk-256 | 30 |' "$S/curve.md" && grep -q '^| chalk-256 | 36 |' "$S/curve.md" \
+grep -q '^| runs/chalk-256 | 30 |' "$S/curve.md" && grep -q '^| runs-v2/chalk-256 | 36 |' "$S/curve.md" \
     || { echo "error: curve.py did not follow the warm-start chain" >&2; exit 1; }
 
 echo "== export"
