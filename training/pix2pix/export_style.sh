@@ -21,26 +21,21 @@ want() { [[ " $STAGES " == *" $1 "* ]]; }
 
 # Per-size models, as in the paper: the 256² stage serves 256 (it measured better
 # there than the 512² model), the 512² stage serves 512 and 1024.
-if want 256; then
-    "$py" "$here/export.py" --checkpoint "$RUNS/$style-256" --manifest "$MODELS/manifest.json" --id "$style-256" \
-        --sizes 256 --fp16-weights
-fi
-if want 512; then
-    "$py" "$here/export.py" --checkpoint "$RUNS/$style-512" --manifest "$MODELS/manifest.json" --id "$style-512" \
-        --sizes 512,1024 --fp16-weights
-fi
-for size in 256 512 1024; do
-    source=$(( size < 512 ? 512 : size ))
-    stage=$(( size < 512 ? 256 : 512 ))
-    id="$style-$stage"
+for stage in 256 512; do
     want "$stage" || continue
-    if ! compgen -G "$DATA/test/$source/views/*/meta.json" >/dev/null; then
-        echo "== $id $size²: no test views at $DATA/test/$source, not evaluated"
-        continue
-    fi
-    timing=""
-    [ "$size" = 256 ] && timing="256"
-    [ "$size" = 512 ] && timing="512,1024"
-    "$py" "$here/evaluate.py" --manifest "$MODELS/manifest.json" --id "$id" --size "$size" \
-        --source-size "$source" --data-dir "$DATA" --timing-sizes "$timing" --timing-runs 7 --write-quality
+    id="$style-$stage"
+    sizes=$([ "$stage" = 256 ] && echo 256 || echo 512,1024)
+    "$py" "$here/export.py" --checkpoint "$RUNS/$id" --manifest "$MODELS/manifest.json" --id "$id" \
+        --sizes "$sizes" --fp16-weights
+    timing="$sizes"  # timed once, with the model's first evaluation
+    for size in ${sizes//,/ }; do
+        source=$(( size < 512 ? 512 : size ))
+        if ! compgen -G "$DATA/test/$source/views/*/meta.json" >/dev/null; then
+            echo "== $id $size²: no test views at $DATA/test/$source, not evaluated"
+            continue
+        fi
+        "$py" "$here/evaluate.py" --manifest "$MODELS/manifest.json" --id "$id" --size "$size" \
+            --source-size "$source" --data-dir "$DATA" --timing-sizes "$timing" --timing-runs 7 --write-quality
+        timing=""
+    done
 done
