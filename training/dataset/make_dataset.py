@@ -81,6 +81,40 @@ def list_structures(root: Path, holdout: set[str], split: str) -> list[str]:
     return chosen
 
 
+# Views from these ids on are planned over the grown corpus (plan_view_v2); the views
+# before them keep the plan the shipped models were trained and tested on.
+V2_FIRST = {"train": 600, "test": 100}
+CORPUS_MANIFEST = HERE / "corpus_manifest.tsv"
+DEFAULT_CORPUS = Path(os.environ.get("PROT2PROT_CACHE", "~/.cache/prot2prot")).expanduser() / "corpus"
+P_NUCLEIC_V2 = 0.25  # views of nucleic-acid structures (the corpus has many small RNAs: a fixed share, not by count)
+P_CLOSE_V2 = 0.5  # views closer than CLOSE_DIST (>= 40 % of the train split overall)
+CLOSE_DIST = 100.0  # Å: the "close" bucket of stats.py and evaluate.py
+MAX_PROTONATE_ATOMS = 50_000  # Reduce and twice the spheres: not worth it for assemblies
+
+
+def read_corpus(manifest: Path, split: str) -> list[dict]:
+    """Corpus structures of one split (corpus.py wrote the manifest): name, atoms, models, tags."""
+    if split == "nucleic" or not manifest.is_file():
+        return []
+    lines = manifest.read_text().splitlines()
+    cols = lines[0].split("\t")
+    rows = [dict(zip(cols, ln.split("\t"))) for ln in lines[1:] if ln.strip()]
+    return [{"path": f"corpus/{r['name']}", "atoms": int(r["atoms"]), "models": int(r["models"]),
+             "nucleic": "nucleic" in r["tags"].split(",")} for r in rows if r["split"] == split]
+
+
+def v2_pool(shared: list[str], corpus: list[dict]) -> list[dict]:
+    """The v2 structure pool: shared structures (single model) and corpus entries."""
+    pool = [{"path": p, "atoms": 0, "models": 1, "nucleic": p in NUCLEIC} for p in shared]
+    return pool + corpus
+
+
+def resolve(structure: str, shared_root: Path, corpus_root: Path) -> Path:
+    if structure.startswith("corpus/"):
+        return corpus_root / structure.removeprefix("corpus/")
+    return shared_root / structure
+
+
 def read_holdout(path: Path) -> set[str]:
     return {ln.strip() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")}
 
@@ -187,11 +221,30 @@ def plan_view(rng: random.Random, structures: list[str]) -> dict:
     return {"structure": structure, "viewport": viewport, "augmentation": aug, "render_seed": rng.getrandbits(31)}
 
 
-def prepare_input(plan: dict, structures_root: Path, view_dir: Path, prep_dir: Path) -> tuple[Path, list[str]]:
+def plan_view_v2(rng: random.Random, pool: list[dict]) -> dict:
+    """A view of the grown corpus, weighted toward what the generators do worst: close-ups and nucleic acids."""
+    nucleic, other = [s for s in pool if s["nucleic"]], [s for s in pool if not s["nucleic"]]
+    pick = rng.choice(nucleic if nucleic and (rng.random() < P_NUCLEIC_V2 or not other) else other)
+    lo, hi = (DIST_RANGE[0], CLOSE_DIST) if rng.random() < P_CLOSE_V2 else (CLOSE_DIST, DIST_RANGE[1])
+    plan = plan_view(rng, [pick["path"]])
+    vp = plan["viewport"]
+    dist = round(math.exp(rng.uniform(math.log(lo), math.log(hi))), 3)
+    if "pan" in vp:  # drawn as a fraction of the field of view at plan_view's distance: keep the fraction
+        vp["pan"] = {k: round(v * dist / vp["dist"], 3) for k, v in vp["pan"].items()}
+    vp["dist"] = dist
+    plan["frame"] = rng.randrange(pick["models"])  # ensembles and trajectories: any model
+    plan["augmentation"]["protonate_ok"] = pick["atoms"] <= MAX_PROTONATE_ATOMS
+    return plan
+
+
+def prepare_input(plan: dict, structures_root: Path, view_dir: Path, prep_dir: Path,
+                  corpus_root: Path = DEFAULT_CORPUS) -> tuple[Path, list[str]]:
     """Apply the hydrogen / rare-element augmentations; returns the input file and extra CLI flags."""
-    src = structures_root / plan["structure"]
+    src = resolve(plan["structure"], structures_root, corpus_root)
     aug = plan["augmentation"]
     flags = []
+    if plan.get("frame"):
+        flags += ["--frame", str(plan["frame"])]
     if aug["waters"]:
         flags.append("--waters")
     if aug["no_hetero"]:
@@ -208,7 +261,7 @@ def prepare_input(plan: dict, structures_root: Path, view_dir: Path, prep_dir: P
     path = src
     if count_hydrogens(text) > 0:
         aug["hydrogens"] = "dropped" if aug["h_roll"] < P_DROP_H else "native"
-    elif aug["h_roll"] < P_ADD_H:
+    elif aug["h_roll"] < P_ADD_H and aug.get("protonate_ok", True):
         path = protonate(src, text, prep_dir)
         text = path.read_text(encoding="latin-1")
         aug["hydrogens"] = "added"
@@ -230,7 +283,7 @@ def prepare_input(plan: dict, structures_root: Path, view_dir: Path, prep_dir: P
 def run_view(k: int, plan: dict, args, view_dir: Path) -> dict:
     view_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    inp, flags = prepare_input(plan, args.structures, view_dir, args.data_dir / "prep")
+    inp, flags = prepare_input(plan, args.structures, view_dir, args.data_dir / "prep", args.corpus)
     cmd = [str(args.bin), "sketch", str(inp), "--viewport", json.dumps(plan["viewport"]), "--size", str(args.size),
            "--out", str(view_dir / "sketch.png"), "--simple-out", str(view_dir / "simple.png"),
            "--scene-out", str(view_dir / "scene.json"), *flags]
@@ -264,9 +317,10 @@ def run_view(k: int, plan: dict, args, view_dir: Path) -> dict:
                           "focus_distance": stats["focus_distance"]}
     if inp.parent == view_dir:
         inp.unlink()  # the edited PDB is reproducible from the seed; do not keep it
-    aug = {k2: v for k2, v in plan["augmentation"].items() if k2 not in ("h_roll", "rare_seed")}
+    aug = {k2: v for k2, v in plan["augmentation"].items() if k2 not in ("h_roll", "rare_seed", "protonate_ok")}
     return {
         "view": k, "split": args.split, "size": args.size, "structure": plan["structure"],
+        "frame": plan.get("frame", 0), "plan": "v2" if k >= V2_FIRST.get(args.split, math.inf) else "v1",
         "augmentation": aug, "cli_flags": flags, "viewport_requested": plan["viewport"],
         "viewport": scene.get("viewport"), "sketch_version": scene.get("sketch_version"),
         "atoms_total": scene.get("atoms_total"), "atoms_drawn": scene.get("atoms_drawn"),
@@ -307,6 +361,8 @@ def main(argv=None):
     ap.add_argument("--data-dir", type=Path, default=Path(os.environ.get("PROT2PROT_DATASET", "~/.cache/prot2prot/dataset")).expanduser())
     ap.add_argument("--structures", type=Path, default=DEFAULT_STRUCTURES)
     ap.add_argument("--holdout", type=Path, default=HERE / "holdout.txt")
+    ap.add_argument("--corpus", type=Path, default=DEFAULT_CORPUS, help="corpus folder (training/dataset/corpus.py)")
+    ap.add_argument("--corpus-manifest", type=Path, default=CORPUS_MANIFEST)
     ap.add_argument("--bin", type=Path, default=Path(os.environ.get("PROT2PROT_BIN", DEFAULT_BIN)))
     args = ap.parse_args(argv)
     args.styles = [s for s in args.styles.split(",") if s]
@@ -319,12 +375,20 @@ def main(argv=None):
         os.nice(args.nice)
     args.data_dir = args.data_dir.expanduser().resolve()
     structures = list_structures(args.structures, read_holdout(args.holdout), args.split)
+    corpus = read_corpus(args.corpus_manifest, args.split)
+    missing = [c["path"] for c in corpus if not resolve(c["path"], args.structures, args.corpus).is_file()]
+    v2_first = V2_FIRST.get(args.split, math.inf)
+    if missing and args.first + args.views > v2_first:
+        ap.error(f"{len(missing)} corpus structures missing under {args.corpus} (e.g. {missing[0]}): "
+                 "run training/dataset/corpus.py first")
+    pool = v2_pool(structures, corpus)
     out_dir = args.data_dir / args.split / str(args.size)
     (out_dir / "views").mkdir(parents=True, exist_ok=True)
     logging.basicConfig(filename=out_dir / "make_dataset.log", level=logging.INFO,
                         format="%(asctime)s %(levelname)s %(message)s")
-    log.info("start: views %d..%d split=%s size=%d styles=%s seed=%d structures=%d",
-             args.first, args.first + args.views - 1, args.split, args.size, args.styles, args.seed, len(structures))
+    log.info("start: views %d..%d split=%s size=%d styles=%s seed=%d structures=%d (v2 pool %d from view %s)",
+             args.first, args.first + args.views - 1, args.split, args.size, args.styles, args.seed, len(structures),
+             len(pool), v2_first)
 
     from tqdm import tqdm
 
@@ -335,7 +399,8 @@ def main(argv=None):
         if (view_dir / "meta.json").is_file():
             done += 1
             continue
-        plan = plan_view(view_rng(args.seed, args.split, k), structures)
+        rng = view_rng(args.seed, args.split, k)
+        plan = plan_view_v2(rng, pool) if k >= v2_first else plan_view(rng, structures)
         t = time.perf_counter()
         try:
             meta = run_view(k, plan, args, view_dir)
