@@ -83,6 +83,8 @@ pub enum ModelError {
     RuntimeNotFound { searched: String },
     #[error("ONNX Runtime: {0}")]
     Runtime(String),
+    #[error("execution provider: {0}")]
+    Backend(String),
     #[error("model manifest {path}: {message}")]
     Manifest { path: String, message: String },
     #[error(
@@ -114,13 +116,11 @@ pub enum ModelError {
         model: String,
         ours: String,
     },
-    #[error(
-        "model {id}: reference check failed: max |Δ| = {max_abs_diff:.3e} against the golden output (limit {limit:.0e})"
-    )]
+    #[error("model {id}: reference check failed on {backend}: {detail}")]
     ReferenceMismatch {
         id: String,
-        max_abs_diff: f32,
-        limit: f32,
+        backend: String,
+        detail: String,
     },
     #[error("model {id}: {message}")]
     Invalid { id: String, message: String },

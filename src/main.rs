@@ -8,8 +8,8 @@ use clap::{Args, Parser, Subcommand};
 use prot2prot::colorize::Colorize;
 use prot2prot::encode;
 use prot2prot::error::Error;
-use prot2prot::generator::SessionOptions;
-use prot2prot::models::{Manifest, Registry};
+use prot2prot::generator::Backend;
+use prot2prot::models::{Manifest, ModelArgs, Registry, load_on};
 use prot2prot::pipeline::{self, RenderRequest};
 use prot2prot::sketch::SketchMode;
 use prot2prot::structure::{Filters, LoadLimits, Structure};
@@ -62,19 +62,6 @@ struct InputArgs {
     /// Keep only these chains, comma-separated (e.g. A,B).
     #[arg(long, value_delimiter = ',')]
     chains: Option<Vec<String>>,
-}
-
-#[derive(Args)]
-struct ModelArgs {
-    /// Directory holding manifest.json and the ONNX models.
-    #[arg(long, env = "PROT2PROT_MODELS", default_value = "models")]
-    models: PathBuf,
-    /// Path to libonnxruntime.so.1.31.1 (default: ORT_DYLIB_PATH, then the project's .venv).
-    #[arg(long, env = "PROT2PROT_ORT_LIB")]
-    ort_lib: Option<PathBuf>,
-    /// Intra-op threads per inference (0 = all cores).
-    #[arg(long, env = "PROT2PROT_THREADS", default_value_t = 0)]
-    threads: usize,
 }
 
 #[derive(Args)]
@@ -197,10 +184,11 @@ fn write_png(path: &Path, img: &image::RgbImage) -> Result<(), Failure> {
 }
 
 fn load_registry(a: &ModelArgs) -> Result<Registry, Failure> {
-    let opts = SessionOptions {
-        intra_threads: a.threads,
-    };
-    Registry::load(&a.models, a.ort_lib.as_deref(), opts).map_err(|e| Failure::Model(e.to_string()))
+    let r = Registry::load(&a.models, &a.session).map_err(|e| Failure::Model(e.to_string()))?;
+    if let Some(e) = &r.plugin_error {
+        eprintln!("prot2prot: warning: serving on the CPU EP: {e}");
+    }
+    Ok(r)
 }
 
 fn render(a: RenderArgs) -> Result<(), Failure> {
@@ -297,14 +285,46 @@ fn verify(a: ModelArgs) -> Result<(), Failure> {
             .to_string(),
         ));
     }
+    // The serving path's check, and the CPU EP in f32 (the reference path)
+    // beside it when another backend serves.
+    let env = prot2prot::generator::environment(a.session.ort_lib.as_deref())
+        .map_err(|e| Failure::Model(e.to_string()))?;
+    let mut failed = 0;
     for m in &registry.models {
         println!(
-            "PASS {:<24} max|Δ| = {:.3e} (limit {:.0e}), sha256 ok, sketch {}",
-            m.entry.id, m.reference.max_abs_diff, m.reference.tolerance, m.entry.sketch_version
+            "PASS {:<24} {}, sha256 ok, sketch {}",
+            m.entry.id,
+            m.reference.summary(),
+            m.entry.sketch_version
         );
+        for f in &m.fallbacks {
+            println!("     {:<24} passed over {f}", "");
+        }
+        if m.reference.backend != Backend::CPU_F32 {
+            let path = a.models.join(&m.entry.file);
+            match load_on(
+                &a.models,
+                env,
+                &m.entry,
+                &path,
+                Backend::CPU_F32,
+                a.session.intra_threads,
+            ) {
+                Ok((_, r)) => println!("PASS {:<24} {}", "", r.summary()),
+                Err(e) => {
+                    failed += 1;
+                    println!("FAIL {:<24} {e}", "");
+                }
+            }
+        }
     }
     for r in &registry.refused {
         println!("FAIL {:<24} {}", r.id, r.error);
+    }
+    if failed > 0 {
+        return Err(Failure::Model(format!(
+            "{failed} model(s) failed the CPU EP f32 check"
+        )));
     }
     if registry.refused.is_empty() {
         Ok(())
@@ -343,30 +363,73 @@ fn serve(config: prot2prot::server::Config) -> Result<(), Failure> {
         LogFormat::Json => builder.json().init(),
         LogFormat::Text => builder.init(),
     }
-    let opts = SessionOptions {
-        intra_threads: config.threads,
-    };
     // A service without usable models still starts (and says so on
-    // /readyz) so that operators can see why.
-    let registry = match Registry::load(&config.models, config.ort_lib.as_deref(), opts) {
+    // /readyz) so that operators can see why; a forced EP or precision that
+    // cannot be had is a start-up error.
+    let session = prot2prot::generator::SessionOptions {
+        intra_threads: config.threads(),
+        ..config.model.session.clone()
+    };
+    tracing::info!(
+        workers = config.workers(),
+        threads = session.intra_threads,
+        "render workers"
+    );
+    let registry = match Registry::load(&config.model.models, &session) {
         Ok(r) => r,
+        Err(e @ prot2prot::error::ModelError::Backend(_)) => {
+            return Err(Failure::Model(e.to_string()));
+        }
         Err(e) => {
             tracing::error!(error = %e, "no models loaded");
             Registry {
-                dir: config.models.clone(),
+                dir: config.model.models.clone(),
                 models: Vec::new(),
                 refused: vec![prot2prot::models::Refused {
                     id: "manifest".into(),
                     error: e,
                 }],
+                plugin_error: None,
             }
         }
     };
+    if let Some(e) = &registry.plugin_error {
+        tracing::warn!(error = %e, "OpenVINO EP unavailable: serving on the CPU EP");
+    }
+    for m in &registry.models {
+        tracing::info!(model = %m.entry.id, backend = %m.reference.backend, check = %m.reference.summary(), "model loaded");
+        for f in &m.fallbacks {
+            tracing::warn!(model = %m.entry.id, passed_over = %f, "model falls back");
+        }
+    }
     for r in &registry.refused {
         tracing::error!(model = %r.id, error = %r.error, "model refused");
     }
+    if config.model.session.ep == prot2prot::generator::EpChoice::Openvino
+        && !registry.refused.is_empty()
+    {
+        return Err(Failure::Model(format!(
+            "--ep openvino: {} model(s) cannot be served on OpenVINO: {}",
+            registry.refused.len(),
+            registry
+                .refused
+                .iter()
+                .map(|r| format!("{}: {}", r.id, r.error))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )));
+    }
     if registry.models.is_empty() && registry.refused.is_empty() {
-        tracing::warn!(dir = %config.models.display(), "no product models installed; /readyz reports not ready");
+        tracing::warn!(dir = %config.model.models.display(), "no product models installed; /readyz reports not ready");
+    }
+    // Warm before listening: /readyz answers only once every served size ran.
+    match registry.warm_up() {
+        Ok(runs) => {
+            for (model, size, s) in runs {
+                tracing::info!(model = %model, size, ms = format!("{:.0}", s * 1e3), "warmed up");
+            }
+        }
+        Err(e) => return Err(Failure::Model(format!("warm-up inference failed: {e}"))),
     }
     let state = prot2prot::server::AppState::new(config, registry).map_err(Failure::Other)?;
     let rt = tokio::runtime::Builder::new_multi_thread()

@@ -12,8 +12,20 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::ModelError;
+use crate::generator::backend::{self, Backend, Precision};
 use crate::generator::{self, Generator, SessionOptions};
 use crate::sketch::SketchMode;
+
+/// The flags of every command that loads models: where they are and how
+/// their sessions run.
+#[derive(Clone, Debug, clap::Args)]
+pub struct ModelArgs {
+    /// Directory holding manifest.json and the ONNX models.
+    #[arg(long, env = "PROT2PROT_MODELS", default_value = "models")]
+    pub models: PathBuf,
+    #[command(flatten)]
+    pub session: SessionOptions,
+}
 
 pub const MANIFEST_FORMAT: &str = "prot2prot-models";
 /// Default reference-check tolerance (max |Δ| over the output tensor).
@@ -61,27 +73,73 @@ pub struct Golden {
     pub input: String,
     /// The `.npy` float32 NCHW output of Python onnxruntime for it.
     pub output: String,
+    /// f32 paths (CPU EP, OpenVINO f32): the largest |Δ| allowed.
     #[serde(default = "default_tolerance")]
     pub tolerance: f32,
+    /// bf16 (OpenVINO): limits measured at export; absent = not allowed in bf16.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bf16: Option<Tolerance>,
+}
+
+/// Reference-check limits for a reduced precision, in tensor units
+/// ([-1, 1]; one grey level is 1/127.5).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tolerance {
+    pub max_abs: f32,
+    pub mean_abs: f32,
 }
 
 fn default_tolerance() -> f32 {
     DEFAULT_TOLERANCE
 }
 
-/// Outcome of the reference check for one model.
+impl Golden {
+    /// The limits for a precision, if that precision is allowed.
+    pub fn tolerance_for(&self, precision: Precision) -> Option<Tolerance> {
+        match precision {
+            // f32 runs are compared on the worst value only.
+            Precision::F32 => Some(Tolerance {
+                max_abs: self.tolerance,
+                mean_abs: self.tolerance,
+            }),
+            Precision::Bf16 => self.bf16,
+        }
+    }
+}
+
+/// Outcome of the reference check for one model on one backend.
 #[derive(Clone, Debug, Serialize)]
 pub struct ReferenceCheck {
+    pub backend: Backend,
     pub max_abs_diff: f32,
-    pub tolerance: f32,
+    pub mean_abs_diff: f32,
+    pub tolerance: Tolerance,
     pub passed: bool,
+}
+
+impl ReferenceCheck {
+    pub fn summary(&self) -> String {
+        format!(
+            "{}: max|Δ| = {:.3e} (limit {:.1e}), mean|Δ| = {:.3e} (limit {:.1e})",
+            self.backend,
+            self.max_abs_diff,
+            self.tolerance.max_abs,
+            self.mean_abs_diff,
+            self.tolerance.mean_abs
+        )
+    }
 }
 
 pub struct LoadedModel {
     pub entry: ModelEntry,
     pub sketch_mode: SketchMode,
     pub generator: Generator,
+    /// The check on the backend that serves it.
     pub reference: ReferenceCheck,
+    /// Why better backends were passed over for this model (empty when the
+    /// first choice serves).
+    pub fallbacks: Vec<String>,
 }
 
 /// A model the registry refused, and why.
@@ -95,6 +153,8 @@ pub struct Registry {
     pub dir: PathBuf,
     pub models: Vec<LoadedModel>,
     pub refused: Vec<Refused>,
+    /// Why the OpenVINO plugin is not in use, when it was wanted but not loaded.
+    pub plugin_error: Option<String>,
 }
 
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
@@ -124,34 +184,60 @@ impl Manifest {
 impl Registry {
     /// Loads every model of the manifest in `dir`. Models that fail a check
     /// are refused (listed in `refused`), never served.
-    pub fn load(
-        dir: &Path,
-        ort_lib: Option<&Path>,
-        opts: SessionOptions,
-    ) -> Result<Registry, ModelError> {
+    /// An error is returned when nothing can be served as asked: no
+    /// manifest, no ONNX Runtime, or a forced EP/precision that is unusable.
+    pub fn load(dir: &Path, opts: &SessionOptions) -> Result<Registry, ModelError> {
         let manifest = Manifest::read(dir)?;
-        let mut models = Vec::new();
-        let mut refused = Vec::new();
+        let mut registry = Registry {
+            dir: dir.to_path_buf(),
+            models: Vec::new(),
+            refused: Vec::new(),
+            plugin_error: None,
+        };
         if manifest.models.is_empty() {
-            return Ok(Registry {
-                dir: dir.to_path_buf(),
-                models,
-                refused,
-            });
+            return Ok(registry);
         }
-        let env = generator::environment(ort_lib)?;
+        let env = generator::environment(opts.ort_lib.as_deref())?;
+        let plugin = match opts.ep {
+            generator::EpChoice::Cpu => Err("not requested (--ep cpu)".to_string()),
+            _ => {
+                generator::runtime::register_openvino(env, opts.openvino_lib.as_deref()).map(|_| ())
+            }
+        };
+        let plan = backend::plan(
+            opts.ep,
+            opts.precision,
+            plugin.as_ref().map(|_| ()).map_err(String::as_str),
+            backend::cpu_has_native_bf16(),
+        )?;
+        if opts.ep != generator::EpChoice::Cpu {
+            registry.plugin_error = plugin.err();
+        }
         for entry in manifest.models {
             let id = entry.id.clone();
-            match load_one(dir, env, entry, opts) {
-                Ok(m) => models.push(m),
-                Err(error) => refused.push(Refused { id, error }),
+            match load_one(dir, env, entry, &plan, opts.intra_threads) {
+                Ok(m) => registry.models.push(m),
+                Err(error) => registry.refused.push(Refused { id, error }),
             }
         }
-        Ok(Registry {
-            dir: dir.to_path_buf(),
-            models,
-            refused,
-        })
+        Ok(registry)
+    }
+
+    /// One inference per model and served size: the first run at a shape
+    /// compiles kernels for it (OpenVINO especially), so the service does
+    /// this before it accepts requests. Returns (model, size, seconds).
+    pub fn warm_up(&self) -> Result<Vec<(String, u32, f64)>, ModelError> {
+        let mut out = Vec::new();
+        for m in &self.models {
+            for &size in &m.entry.sizes {
+                // A black sketch (no atoms): the background pixels of a real one.
+                let x = Array4::<f32>::from_elem((1, 3, size as usize, size as usize), -1.0);
+                let t = std::time::Instant::now();
+                m.generator.run(x.view())?;
+                out.push((m.entry.id.clone(), size, t.elapsed().as_secs_f64()));
+            }
+        }
+        Ok(out)
     }
 
     /// All models loaded and none refused.
@@ -229,7 +315,8 @@ fn load_one(
     dir: &Path,
     env: &ort::environment::Environment,
     entry: ModelEntry,
-    opts: SessionOptions,
+    plan: &[Backend],
+    intra_threads: usize,
 ) -> Result<LoadedModel, ModelError> {
     let path = dir.join(&entry.file);
     let invalid = |message: String| ModelError::Invalid {
@@ -254,21 +341,71 @@ fn load_one(
                 .join(" or "),
         }
     })?;
-    let generator = Generator::load(env, &path, &entry.input, &entry.output, opts)?;
-    let reference = reference_check(dir, &entry, &generator)?;
+    // The first backend of the plan that loads the model and reproduces its
+    // golden output within that precision's tolerance serves it.
+    let mut fallbacks = Vec::new();
+    let mut last = None;
+    for &b in plan {
+        match load_on(dir, env, &entry, &path, b, intra_threads) {
+            Ok((generator, reference)) => {
+                return Ok(LoadedModel {
+                    entry,
+                    sketch_mode,
+                    generator,
+                    reference,
+                    fallbacks,
+                });
+            }
+            Err(e) => {
+                fallbacks.push(format!("{b}: {e}"));
+                last = Some(e);
+            }
+        }
+    }
+    Err(match (last, fallbacks.len()) {
+        (Some(e), 1) => e,
+        _ => invalid(format!(
+            "no backend could serve it: {}",
+            fallbacks.join("; ")
+        )),
+    })
+}
+
+/// A session for `entry` on `backend`, checked against its golden output.
+pub fn load_on(
+    dir: &Path,
+    env: &ort::environment::Environment,
+    entry: &ModelEntry,
+    path: &Path,
+    backend: Backend,
+    intra_threads: usize,
+) -> Result<(Generator, ReferenceCheck), ModelError> {
+    if entry.golden.tolerance_for(backend.precision).is_none() {
+        return Err(ModelError::Invalid {
+            id: entry.id.clone(),
+            message: format!(
+                "the manifest records no {} tolerance for it",
+                backend.precision_name()
+            ),
+        });
+    }
+    let generator = Generator::load(
+        env,
+        path,
+        &entry.input,
+        &entry.output,
+        backend,
+        intra_threads,
+    )?;
+    let reference = reference_check(dir, entry, &generator)?;
     if !reference.passed {
         return Err(ModelError::ReferenceMismatch {
             id: entry.id.clone(),
-            max_abs_diff: reference.max_abs_diff,
-            limit: reference.tolerance,
+            backend: backend.to_string(),
+            detail: reference.summary(),
         });
     }
-    Ok(LoadedModel {
-        entry,
-        sketch_mode,
-        generator,
-        reference,
-    })
+    Ok((generator, reference))
 }
 
 /// Runs the golden input through `generator` and compares with the golden
@@ -297,18 +434,30 @@ pub fn reference_check(
             got.dim()
         )));
     }
-    let max_abs_diff = got
-        .iter()
-        .zip(expected.iter())
-        .map(|(a, b)| (a - b).abs())
-        .fold(
-            0.0f32,
-            |m, d| if d.is_nan() { f32::INFINITY } else { m.max(d) },
-        );
+    let (mut max_abs_diff, mut sum) = (0.0f32, 0.0f64);
+    for (a, b) in got.iter().zip(expected.iter()) {
+        let d = (a - b).abs();
+        let d = if d.is_nan() { f32::INFINITY } else { d };
+        max_abs_diff = max_abs_diff.max(d);
+        sum += f64::from(d);
+    }
+    let mean_abs_diff = (sum / got.len().max(1) as f64) as f32;
+    let backend = generator.backend;
+    let tolerance = entry
+        .golden
+        .tolerance_for(backend.precision)
+        .ok_or_else(|| {
+            invalid(format!(
+                "the manifest records no {} tolerance",
+                backend.precision_name()
+            ))
+        })?;
     Ok(ReferenceCheck {
+        backend,
         max_abs_diff,
-        tolerance: entry.golden.tolerance,
-        passed: max_abs_diff <= entry.golden.tolerance,
+        mean_abs_diff,
+        tolerance,
+        passed: max_abs_diff <= tolerance.max_abs && mean_abs_diff <= tolerance.mean_abs,
     })
 }
 
@@ -322,6 +471,7 @@ mod tests {
             dir: "models".into(),
             models: Vec::new(),
             refused: Vec::new(),
+            plugin_error: None,
         };
         let e = empty.find("chalk", 512).err().unwrap().to_string();
         assert!(e.contains("no product model is installed in models"), "{e}");

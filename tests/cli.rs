@@ -227,3 +227,105 @@ fn models_lists_the_manifest() {
         "{s}"
     );
 }
+
+#[test]
+fn execution_provider_choice_falls_back_or_refuses_clearly() {
+    let models = common::test_models();
+    let m = models.to_str().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let corrupt = dir
+        .path()
+        .join("libonnxruntime_providers_openvino_plugin.so");
+    std::fs::write(&corrupt, b"\x7fELF but not really a shared library").unwrap();
+    let corrupt = corrupt.to_str().unwrap();
+    for (lib, why) in [
+        ("/nonexistent/plugin.so", "OpenVINO EP plugin not found"),
+        (corrupt, "cannot load the OpenVINO EP plugin"),
+    ] {
+        // auto: a warning, and the CPU EP serves.
+        let o = run(&["verify", "--models", m, "--openvino-lib", lib]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains(why), "{}", stderr(&o));
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            out.contains("PASS test-unet") && out.contains("cpu-f32"),
+            "{out}"
+        );
+        // forced: a start-up error naming the cause, exit code 4.
+        fails(
+            &[
+                "verify",
+                "--models",
+                m,
+                "--ep",
+                "openvino",
+                "--openvino-lib",
+                lib,
+            ],
+            4,
+            why,
+        );
+        fails(
+            &[
+                "serve",
+                "--models",
+                m,
+                "--ep",
+                "openvino",
+                "--openvino-lib",
+                lib,
+                "--bind",
+                "127.0.0.1:0",
+            ],
+            4,
+            why,
+        );
+    }
+    fails(
+        &[
+            "verify",
+            "--models",
+            m,
+            "--ep",
+            "cpu",
+            "--precision",
+            "bf16",
+        ],
+        4,
+        "CPU EP runs f32 only",
+    );
+}
+
+#[test]
+fn a_model_without_a_bf16_tolerance_is_served_in_f32() {
+    // The test model records no bf16 tolerance: auto passes over bf16 (and
+    // says why); forcing bf16 refuses it.
+    let models = common::test_models();
+    let m = models.to_str().unwrap();
+    let o = run(&["verify", "--models", m]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("PASS test-unet") && out.contains("openvino-f32"),
+        "{out}"
+    );
+    assert!(
+        out.contains("passed over openvino-bf16") && out.contains("no bf16 tolerance"),
+        "{out}"
+    );
+    assert!(
+        out.contains("cpu-f32: max|Δ| = 0.000e0"),
+        "the CPU EP check is printed too: {out}"
+    );
+    let o = run(&[
+        "verify",
+        "--models",
+        m,
+        "--ep",
+        "openvino",
+        "--precision",
+        "bf16",
+    ]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("no bf16 tolerance"));
+}

@@ -1,13 +1,16 @@
 //! The live reference check: Python onnxruntime runs on the exact input
-//! tensor the Rust pipeline built for a real structure and viewport; the
-//! output tensors must be bit-identical and the final PNG pixels equal.
+//! tensor the Rust pipeline built for a real structure and viewport. On the
+//! CPU EP in f32 the output tensors must be bit-identical and the final PNG
+//! pixels equal; on the OpenVINO plugin in bf16 (the fast path) Python runs
+//! the same plugin and precision, and both stay within the model's bf16
+//! tolerance of the CPU EP f32 output.
 
 mod common;
 
 use std::process::Command;
 
 use ndarray::Array4;
-use prot2prot::generator::{self, SessionOptions};
+use prot2prot::generator::{self, Backend, EpChoice, PrecisionChoice, SessionOptions};
 use prot2prot::models::Registry;
 use prot2prot::pipeline;
 use prot2prot::sketch::SketchMode;
@@ -31,21 +34,57 @@ fn rust_and_python_onnxruntime_agree_bit_for_bit() {
     sk.sketch.full.save(&sketch_png).unwrap();
 
     let models = common::test_models();
-    let registry = Registry::load(&models, None, SessionOptions::default()).unwrap();
+    let cpu = SessionOptions::default().cpu_f32();
+    let registry = Registry::load(&models, &cpu).unwrap();
     assert!(registry.ready(), "{:?}", registry.refused);
     let model = registry.find("test", 256).unwrap();
+    assert_eq!(model.generator.backend, Backend::CPU_F32);
     let ours = model.generator.run(input.view()).unwrap();
 
-    let (out_npy, out_png) = (dir.path().join("out.npy"), dir.path().join("out.png"));
+    let (theirs, out_png) = python_reference(
+        &models.join(&model.entry.file),
+        &in_npy,
+        &sketch_png,
+        "cpu",
+        dir.path(),
+    );
+    let (differing, max_diff, _) = compare(&ours, &theirs);
+    eprintln!(
+        "reference cpu-f32: {differing} of {} values differ, max |Δ| = {max_diff:e}",
+        ours.len()
+    );
+    assert_eq!(differing, 0, "max |Δ| = {max_diff:e}");
+
+    let ours_png = generator::to_image(ours.view()).unwrap();
+    let theirs_png = image::open(&out_png).unwrap().to_rgb8();
+    assert_eq!(ours_png, theirs_png, "final pixels differ");
+    // The model is not constant: the check compares something.
+    let first = ours_png.get_pixel(0, 0);
+    assert!(ours_png.pixels().any(|p| p != first));
+}
+
+/// Runs tests/reference/ort_reference.py on `in_npy` with Python onnxruntime
+/// (`ep`: cpu | openvino-bf16); returns its output tensor and PNG path.
+fn python_reference(
+    model: &std::path::Path,
+    in_npy: &std::path::Path,
+    sketch_png: &std::path::Path,
+    ep: &str,
+    dir: &std::path::Path,
+) -> (Array4<f32>, std::path::PathBuf) {
+    let (out_npy, out_png) = (
+        dir.join(format!("out-{ep}.npy")),
+        dir.join(format!("out-{ep}.png")),
+    );
     let script = common::root().join("tests/reference/ort_reference.py");
     let out = Command::new(common::python())
         .arg(&script)
-        .arg("--model")
-        .arg(models.join(&model.entry.file))
+        .args(["--ep", ep, "--model"])
+        .arg(model)
         .arg("--input")
-        .arg(&in_npy)
+        .arg(in_npy)
         .arg("--sketch")
-        .arg(&sketch_png)
+        .arg(sketch_png)
         .arg("--output")
         .arg(&out_npy)
         .arg("--png")
@@ -62,29 +101,85 @@ fn rust_and_python_onnxruntime_agree_bit_for_bit() {
     // matches numpy's x / 127.5 − 1 exactly.
     assert_eq!(report["input_max_abs_diff"], 0.0, "{report}");
     assert_eq!(report["onnxruntime"], "1.31.1");
+    (ndarray_npy::read_npy(&out_npy).unwrap(), out_png)
+}
 
-    let theirs: Array4<f32> = ndarray_npy::read_npy(&out_npy).unwrap();
-    assert_eq!(ours.dim(), theirs.dim());
-    let differing = ours
+/// (values whose bits differ, max |Δ|, mean |Δ|).
+fn compare(a: &Array4<f32>, b: &Array4<f32>) -> (usize, f32, f32) {
+    assert_eq!(a.dim(), b.dim());
+    let differing = a
         .iter()
-        .zip(theirs.iter())
-        .filter(|(a, b)| a.to_bits() != b.to_bits())
+        .zip(b)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
         .count();
-    let max_diff = ours
+    let max = a
         .iter()
-        .zip(theirs.iter())
-        .map(|(a, b)| (a - b).abs())
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
         .fold(0.0f32, f32::max);
+    let mean = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| f64::from((x - y).abs()))
+        .sum::<f64>()
+        / a.len() as f64;
+    (differing, max, mean as f32)
+}
+
+#[test]
+fn the_openvino_bf16_path_matches_python_and_stays_near_f32() {
+    // A shipped model (it records a bf16 tolerance) at a size it serves.
+    let dir = tempfile::tempdir().unwrap();
+    let s = Structure::from_path(
+        &common::structure("examples/5iy4.pdb"),
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    let v = Viewport::parse(r#"{"euler": {"x": 35, "y": -20, "z": 10}, "fit": true}"#).unwrap();
+    let sk = pipeline::sketch(&s, 0, &v, 256, SketchMode::Precise, false).unwrap();
+    let input = generator::to_tensor(&sk.sketch.full);
+    let (in_npy, sketch_png) = (dir.path().join("in.npy"), dir.path().join("sketch.png"));
+    ndarray_npy::write_npy(&in_npy, &input).unwrap();
+    sk.sketch.full.save(&sketch_png).unwrap();
+
+    let models = common::root().join("models");
+    let opts = SessionOptions {
+        ep: EpChoice::Openvino,
+        precision: PrecisionChoice::Bf16,
+        ..SessionOptions::default()
+    };
+    let registry =
+        Registry::load(&models, &opts).expect("the OpenVINO plugin loads (make setup installs it)");
+    let model = registry.find("chalk", 256).unwrap();
+    assert_eq!(model.generator.backend, Backend::OPENVINO_BF16);
+    let ours = model.generator.run(input.view()).unwrap();
+    let file = models.join(&model.entry.file);
+    let (same_path, _) = python_reference(&file, &in_npy, &sketch_png, "openvino-bf16", dir.path());
+    let (f32_ref, _) = python_reference(&file, &in_npy, &sketch_png, "cpu", dir.path());
+    let (differing, max, mean) = compare(&ours, &same_path);
     eprintln!(
-        "reference: {differing} of {} values differ, max |Δ| = {max_diff:e}",
+        "reference openvino-bf16 vs Python on the same plugin: {differing} of {} values differ, max |Δ| = {max:e}",
         ours.len()
     );
-    assert_eq!(differing, 0, "max |Δ| = {max_diff:e}");
-
-    let ours_png = generator::to_image(ours.view()).unwrap();
-    let theirs_png = image::open(&out_png).unwrap().to_rgb8();
-    assert_eq!(ours_png, theirs_png, "final pixels differ");
-    // The model is not constant: the check compares something.
-    let first = ours_png.get_pixel(0, 0);
-    assert!(ours_png.pixels().any(|p| p != first));
+    let tol = model
+        .entry
+        .golden
+        .bf16
+        .expect("shipped models record a bf16 tolerance");
+    // Measured: bit-identical (same plugin, same precision, same machine).
+    assert_eq!(differing, 0, "same path: max {max}, mean {mean}");
+    let (differing, max, mean) = compare(&ours, &f32_ref);
+    eprintln!(
+        "reference openvino-bf16 vs CPU EP f32: {differing} values differ, max |Δ| = {max:e}, mean |Δ| = {:.3} grey levels",
+        mean * 127.5
+    );
+    assert!(
+        differing > 0,
+        "bf16 really ran (it cannot match f32 bit for bit)"
+    );
+    assert!(
+        max <= tol.max_abs && mean <= tol.mean_abs,
+        "vs f32: max {max}, mean {mean}"
+    );
 }

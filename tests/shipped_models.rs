@@ -16,7 +16,7 @@ const SIZES: [u32; 3] = [256, 512, 1024];
 
 fn shipped() -> Registry {
     let dir = common::root().join("models");
-    let r = Registry::load(&dir, None, SessionOptions::default()).expect("models/ loads");
+    let r = Registry::load(&dir, &SessionOptions::default()).expect("models/ loads");
     if let Some(refused) = r.refused.first() {
         panic!("shipped model {} refused: {}", refused.id, refused.error);
     }
@@ -31,7 +31,8 @@ fn every_style_is_served_at_every_size() {
             let m = models
                 .find(style, size)
                 .unwrap_or_else(|e| panic!("{style} at {size}: {e}"));
-            assert!(m.reference.max_abs_diff <= m.reference.tolerance);
+            assert!(m.reference.passed, "{}", m.reference.summary());
+            assert!(m.reference.max_abs_diff <= m.reference.tolerance.max_abs);
         }
     }
 }

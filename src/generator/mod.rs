@@ -1,10 +1,13 @@
-//! The generator stage: ONNX Runtime, loaded dynamically from the shared
-//! library of the PyPI `onnxruntime==1.31.1` wheel, one session per model,
-//! and the tensor conversions of the original (NCHW, x/127.5 − 1, and back
-//! to bytes with clamping).
+//! The generator stage: one ONNX Runtime session per model, on the
+//! execution provider [`backend`] chose ([`runtime`] finds and loads the
+//! libraries), and the tensor conversions of the original (NCHW,
+//! x/127.5 − 1, and back to bytes with clamping).
+
+pub mod backend;
+pub mod runtime;
 
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, OnceLock};
+use std::sync::Mutex;
 
 use image::RgbImage;
 use ndarray::{Array4, ArrayView4};
@@ -14,70 +17,44 @@ use ort::session::builder::GraphOptimizationLevel;
 use ort::value::TensorRef;
 
 use crate::error::ModelError;
+pub use backend::{Backend, EpChoice, PrecisionChoice};
+pub use runtime::{ORT_LIB_NAME, environment, runtime_candidates};
 
-/// The ONNX Runtime release this build is written and tested against.
-pub const ORT_LIB_NAME: &str = "libonnxruntime.so.1.31.1";
+/// How sessions are made: the libraries, the execution provider and
+/// precision, threads. Flags (and `PROT2PROT_*` variables) of every command
+/// that runs models.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct SessionOptions {
+    /// Path to libonnxruntime.so.1.31.1 (default: ORT_DYLIB_PATH, then the project's .venv).
+    #[arg(long, env = "PROT2PROT_ORT_LIB")]
+    pub ort_lib: Option<PathBuf>,
+    /// Intra-op threads per inference (0 = all cores).
+    #[arg(long = "threads", env = "PROT2PROT_THREADS", default_value_t = 0)]
+    pub intra_threads: usize,
+    /// Execution provider: auto = OpenVINO when its plugin loads, else the CPU EP.
+    #[arg(long, env = "PROT2PROT_EP", value_enum, default_value_t = EpChoice::Auto)]
+    pub ep: EpChoice,
+    /// Inference precision: auto = bf16 on CPUs with AMX or AVX512-BF16 (OpenVINO only), else f32.
+    #[arg(long, env = "PROT2PROT_PRECISION", value_enum, default_value_t = PrecisionChoice::Auto)]
+    pub precision: PrecisionChoice,
+    /// Path to the OpenVINO EP plugin (libonnxruntime_providers_openvino_plugin.so; default: the project's .venv).
+    #[arg(long, env = "PROT2PROT_OPENVINO_LIB")]
+    pub openvino_lib: Option<PathBuf>,
+}
 
-static ENVIRONMENT: OnceLock<Result<Environment, String>> = OnceLock::new();
-
-/// Where to look for the ONNX Runtime library, in order: an explicit path,
-/// `ORT_DYLIB_PATH`, next to the executable (and its `lib/`), the project's
-/// `.venv` (made by `make setup`) from the working directory or the
-/// executable's ancestors, and `/usr/local/lib` (the Docker image).
-pub fn runtime_candidates(explicit: Option<&Path>) -> Vec<PathBuf> {
-    let mut c = Vec::new();
-    if let Some(p) = explicit {
-        c.push(p.to_path_buf());
-        return c;
-    }
-    if let Some(p) = std::env::var_os("ORT_DYLIB_PATH") {
-        c.push(PathBuf::from(p));
-        return c;
-    }
-    let venv = Path::new(".venv/lib/python3.11/site-packages/onnxruntime/capi").join(ORT_LIB_NAME);
-    if let Ok(exe) = std::env::current_exe() {
-        if let Some(dir) = exe.parent() {
-            c.push(dir.join(ORT_LIB_NAME));
-            c.push(dir.join("lib").join(ORT_LIB_NAME));
-            c.extend(dir.ancestors().skip(1).take(4).map(|a| a.join(&venv)));
+impl SessionOptions {
+    /// The CPU EP in f32: the reference path.
+    pub fn cpu_f32(&self) -> SessionOptions {
+        SessionOptions {
+            ep: EpChoice::Cpu,
+            precision: PrecisionChoice::F32,
+            ..self.clone()
         }
     }
-    if let Ok(cwd) = std::env::current_dir() {
-        c.push(cwd.join(&venv));
-    }
-    c.push(Path::new("/usr/local/lib").join(ORT_LIB_NAME));
-    c
 }
 
-/// Loads ONNX Runtime once per process and returns its environment.
-pub fn environment(explicit_lib: Option<&Path>) -> Result<&'static Environment, ModelError> {
-    let result = ENVIRONMENT.get_or_init(|| {
-        let candidates = runtime_candidates(explicit_lib);
-        let Some(lib) = candidates.iter().find(|p| p.is_file()) else {
-            return Err(ModelError::RuntimeNotFound {
-                searched: candidates
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            }
-            .to_string());
-        };
-        ort::init_from(lib)
-            .map_err(|e| format!("cannot load {}: {e}", lib.display()))?
-            .with_name("prot2prot")
-            .build()
-            .map_err(|e| e.to_string())
-    });
-    result.as_ref().map_err(|e| ModelError::Runtime(e.clone()))
-}
-
-/// Session settings.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct SessionOptions {
-    /// Threads for one inference; 0 lets ONNX Runtime use all cores.
-    pub intra_threads: usize,
-}
+const OPENVINO_EP: &str = "OpenVINOExecutionProvider";
+const CPU_EP: &str = "CPUExecutionProvider";
 
 /// One ONNX session, created once and reused. `Session::run` needs
 /// exclusive access, so concurrent callers take turns; each run already
@@ -86,6 +63,7 @@ pub struct Generator {
     session: Mutex<Session>,
     input: String,
     output: String,
+    pub backend: Backend,
 }
 
 impl Generator {
@@ -94,17 +72,42 @@ impl Generator {
         path: &Path,
         input: &str,
         output: &str,
-        opts: SessionOptions,
+        backend: Backend,
+        intra_threads: usize,
     ) -> Result<Generator, ModelError> {
         let map = |e: ort::Error<_>| ModelError::Runtime(e.to_string());
         let mut builder = Session::builder(env)?
             .with_optimization_level(GraphOptimizationLevel::All)
             .map_err(map)?;
-        if opts.intra_threads > 0 {
-            builder = builder
-                .with_intra_threads(opts.intra_threads)
-                .map_err(map)?;
+        if intra_threads > 0 {
+            builder = builder.with_intra_threads(intra_threads).map_err(map)?;
         }
+        // Always name the EP's device: once the OpenVINO plugin is
+        // registered, a session that names none may be placed on it.
+        let ep_name = match backend.ep {
+            backend::Ep::Openvino => OPENVINO_EP,
+            backend::Ep::Cpu => CPU_EP,
+        };
+        let devices: Vec<_> = env
+            .devices()
+            .filter(|d| {
+                d.ep().is_ok_and(|n| n == ep_name)
+                    && d.hardware_device().ty() == ort::memory::DeviceType::CPU
+            })
+            .collect();
+        if devices.is_empty() {
+            return Err(ModelError::Backend(format!(
+                "ONNX Runtime offers no CPU device for {ep_name}"
+            )));
+        }
+        let options = match backend.ep {
+            backend::Ep::Openvino => vec![(
+                format!("{OPENVINO_EP}.load_config"),
+                backend::openvino_load_config(backend.precision, intra_threads),
+            )],
+            backend::Ep::Cpu => Vec::new(),
+        };
+        builder = builder.with_devices(devices, Some(&options)).map_err(map)?;
         let session = builder
             .commit_from_file(path)
             .map_err(|e| ModelError::Runtime(format!("{}: {e}", path.display())))?;
@@ -131,6 +134,7 @@ impl Generator {
             session: Mutex::new(session),
             input: input.to_string(),
             output: output.to_string(),
+            backend,
         })
     }
 

@@ -7,6 +7,7 @@ use std::time::Duration;
 use clap::{Args, ValueEnum};
 
 use super::fetch::FetchConfig;
+use crate::models::ModelArgs;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum LogFormat {
@@ -19,16 +20,9 @@ pub struct Config {
     /// Address to listen on.
     #[arg(long, env = "PROT2PROT_BIND", default_value = "127.0.0.1:8080")]
     pub bind: String,
-    /// Directory holding manifest.json and the ONNX models.
-    #[arg(long, env = "PROT2PROT_MODELS", default_value = "models")]
-    pub models: PathBuf,
-    /// Path to libonnxruntime.so.1.31.1 (default: ORT_DYLIB_PATH, then the project's .venv).
-    #[arg(long, env = "PROT2PROT_ORT_LIB")]
-    pub ort_lib: Option<PathBuf>,
-    /// Intra-op threads per inference (0 = all cores).
-    #[arg(long, env = "PROT2PROT_THREADS", default_value_t = 0)]
-    pub threads: usize,
-    /// Renders running at once (0 = one per core).
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Renders running at once (0 = one per 8 cores, at least one; see `workers`).
     #[arg(long, env = "PROT2PROT_WORKERS", default_value_t = 0)]
     pub render_workers: usize,
     /// Renders allowed to wait for a worker; beyond that requests get 503.
@@ -55,6 +49,9 @@ pub struct Config {
     /// Bytes of finished PNGs kept in memory.
     #[arg(long, env = "PROT2PROT_CACHE_BYTES", default_value_t = 256 << 20)]
     pub cache_bytes: usize,
+    /// Bytes of parsed structures kept in memory (new views of a recent structure skip parsing).
+    #[arg(long, env = "PROT2PROT_STRUCTURE_CACHE_BYTES", default_value_t = 256 << 20)]
+    pub structure_cache_bytes: usize,
     /// URL template for PDB IDs ({id}: canonical ID, {id_lower}: lower case).
     #[arg(
         long,
@@ -92,12 +89,30 @@ pub struct Config {
     pub log_format: LogFormat,
 }
 
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 impl Config {
+    /// Renders at once. Measured on 2 cores (scripts/bench_service.py, README):
+    /// one render using both cores for its inference beats two renders of one
+    /// core each, in latency and in throughput at concurrency 4 (22.4 vs 16.2
+    /// renders/s, OpenVINO bf16). Larger machines get one worker per 8 cores,
+    /// since one inference does not use many more threads well.
     pub fn workers(&self) -> usize {
         if self.render_workers > 0 {
             self.render_workers
         } else {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
+            cores().div_ceil(8)
+        }
+    }
+
+    /// Intra-op threads per inference: the cores shared among the workers
+    /// unless `--threads` says otherwise.
+    pub fn threads(&self) -> usize {
+        match self.model.session.intra_threads {
+            0 => (cores() / self.workers()).max(1),
+            n => n,
         }
     }
 

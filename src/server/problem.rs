@@ -130,6 +130,7 @@ impl From<ModelError> for Problem {
             | ModelError::SketchVersion { .. }
             | ModelError::ReferenceMismatch { .. }
             | ModelError::RuntimeNotFound { .. }
+            | ModelError::Backend(_)
             | ModelError::Manifest { .. } => Problem::new(
                 StatusCode::SERVICE_UNAVAILABLE,
                 "no-model",

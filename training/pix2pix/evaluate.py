@@ -35,6 +35,7 @@ from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 from tqdm import tqdm
 
 import data as D
+from sessions import BACKENDS, make_session
 
 PSNR_CAP = 100.0  # identical images have infinite PSNR, which JSON cannot hold
 
@@ -58,6 +59,11 @@ def parse_args(argv=None):
                     help="also measure this split (new views of a training structure, e.g. the only RNA) and "
                          "report it apart; its views may fill the contact sheet's nucleic-acid row ('' = off)")
     ap.add_argument("--out-dir", type=Path, default=None, help="default ~/.cache/prot2prot/eval/<id>")
+    ap.add_argument("--backend", choices=BACKENDS, default="cpu",
+                    help="the path that runs the model (the service serves on openvino-bf16 where it can)")
+    ap.add_argument("--against", choices=BACKENDS, default=None,
+                    help="also run this backend on every view and report the SSIM between the two outputs "
+                         "(e.g. --backend openvino-bf16 --against cpu: what bf16 changes)")
     ap.add_argument("--write-quality", action="store_true", help="store the results in the manifest entry")
     ap.add_argument("--threads", type=int, default=0, help="onnxruntime intra-op threads (0 = all cores)")
     ap.add_argument("--timing-sizes", default="256,512,1024", help="comma-separated; empty to skip")
@@ -73,14 +79,6 @@ def parse_args(argv=None):
     if a.timing_runs < 5:
         ap.error("--timing-runs must be at least 5")
     return a
-
-
-def make_session(path: Path, threads: int) -> ort.InferenceSession:
-    so = ort.SessionOptions()
-    so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
-    if threads:
-        so.intra_op_num_threads = threads
-    return ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
 
 
 def metrics(teacher: np.ndarray, model: np.ndarray) -> tuple[float, float]:
@@ -180,7 +178,8 @@ def main(argv=None) -> int:
         except D.DataError:
             extra_views = []  # optional: not built at this size
 
-    sess = make_session(model_path, args.threads)
+    sess = make_session(model_path, args.backend, args.threads)
+    other = make_session(model_path, args.against, args.threads) if args.against else None
 
     def measure(vs, sks, tgs, split):
         out_rows, out_images = [], []
@@ -192,6 +191,10 @@ def main(argv=None) -> int:
             out_rows.append({"view": v.id, "split": split, "structure": v.meta["structure"], "dist": round(v.dist, 2),
                              "bucket": v.bucket, "nucleic": D.is_nucleic(v), "ssim": round(ssim, 5),
                              "psnr_db": round(psnr, 3)})
+            if other is not None:
+                alt = D.to_image_np(other.run(["render"], {"sketch": x})[0])
+                out_rows[-1][f"ssim_vs_{args.against}"] = round(metrics(alt, out)[0], 5)
+                out_rows[-1][f"mean_abs_vs_{args.against}"] = round(float(np.abs(alt.astype(np.int16) - out).mean()), 4)
             out_images.append((np.asarray(sks[i]), teacher, out))
         return out_rows, out_images
 
@@ -225,6 +228,7 @@ def main(argv=None) -> int:
         "evaluated_with": "training/pix2pix/evaluate.py",
         "split": args.split, "size": size, "n_views": len(rows),
         "metric": "scikit-image SSIM (channel_axis=-1, data_range=255) and PSNR vs the teacher render",
+        "backend": args.backend,
         **{k: v for k, v in summary(rows).items() if k != "n"},
         "by_distance": {name: summary([r for r in rows if r["bucket"] == name]) for name, _, _ in D.BUCKETS},
         "nucleic_acid": summary([r for r in rows if r["nucleic"]]),
@@ -232,6 +236,14 @@ def main(argv=None) -> int:
     if extra_rows:
         quality[f"{args.extra_split}_split"] = {
             **summary(extra_rows), "note": "new views of structures that are in the training split"}
+    if other is not None:
+        key = f"ssim_vs_{args.against}"
+        vals = [r[key] for r in rows + extra_rows]
+        quality[f"vs_{args.against}"] = {
+            "ssim_min": min(vals), "ssim_mean": round(statistics.mean(vals), 5),
+            "mean_abs_grey_max": max(r[f"mean_abs_vs_{args.against}"] for r in rows + extra_rows), "n": len(vals)}
+        print(f"{args.backend} vs {args.against}: SSIM min {min(vals):.4f}, mean {statistics.mean(vals):.4f} "
+              f"over {len(vals)} views")
     if sizes:
         quality["onnxruntime_python_s"] = timings(sess, sizes, args.timing_runs)
         quality["timing_machine"] = {"cpus": os.cpu_count(), "intra_op_threads": args.threads or "all"}

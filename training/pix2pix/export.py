@@ -33,7 +33,9 @@ from onnx import TensorProto, helper, numpy_helper
 from PIL import Image
 
 import data as D
+from bf16_tolerance import measure as measure_bf16
 from networks import build_generator
+from sessions import make_session
 
 OPSET = 17
 # Known, harmless messages of the TorchScript exporter: dynamo=False is chosen on
@@ -72,14 +74,8 @@ def load_checkpoint(path: Path) -> tuple[dict, Path]:
     return ck, path
 
 
-def session(path: Path) -> ort.InferenceSession:
-    so = ort.SessionOptions()
-    so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL  # as the Rust loader
-    return ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
-
-
 def run_ort(path: Path, x: np.ndarray) -> np.ndarray:
-    return session(path).run(["render"], {"sketch": x})[0]
+    return make_session(path).run(["render"], {"sketch": x})[0]
 
 
 def to_fp16_weights(src: Path, dst: Path) -> None:
@@ -256,6 +252,11 @@ def export(args) -> int:
         if shape != (1, 3, s, s):
             raise ExportError(f"model output at {s}x{s} has shape {shape}")
 
+    # The bf16 fast path (OpenVINO EP) gets a tolerance measured on the golden input.
+    bf16 = measure_bf16(onnx_path, gin_path, gout_path)
+    print(f"OpenVINO bf16 on the golden input: max |diff| {bf16['measured']['max_abs']:.4f}, "
+          f"mean {bf16['measured']['mean_abs'] * 127.5:.3f} grey levels")
+    bf16.pop("measured")
     digest = sha256(onnx_path)
     spe = ck["schedule"]["steps_per_epoch"]
     entry = {
@@ -269,7 +270,7 @@ def export(args) -> int:
         "input": "sketch",
         "output": "render",
         "sketch_version": ck["data"]["sketch_version"],
-        "golden": {"input": gin_path.name, "output": gout_path.name, "tolerance": args.tolerance},
+        "golden": {"input": gin_path.name, "output": gout_path.name, "tolerance": args.tolerance, "bf16": bf16},
         "provenance": {
             "trainer": "training/pix2pix/train.py (pix2pix, Isola et al. 2017, as in Durrant 2022)",
             "checkpoint": ck_path.name,
