@@ -114,10 +114,11 @@ paths:
                           type: array
                           items:
                             type: object
-                            required: [id, sizes, sketch_version, sha256]
+                            required: [id, sizes, backend, sketch_version, sha256]
                             properties:
                               id: {type: string}
                               sizes: {type: array, items: {type: integer}}
+                              backend: {$ref: '#/components/schemas/Backend'}
                               sketch_version: {type: string}
                               sha256: {type: string}
                               quality: {}
@@ -146,13 +147,33 @@ paths:
                 required: [ready, models]
                 properties:
                   ready: {const: true}
+                  openvino_unavailable:
+                    description: Why the OpenVINO plugin is not in use (null when it is, or when --ep cpu).
+                    type: [string, 'null']
                   models:
                     type: array
                     items:
                       type: object
+                      required: [id, ep, precision, reference, fallbacks]
                       properties:
                         id: {type: string}
-                        max_abs_diff: {type: number}
+                        ep: {enum: [openvino, cpu]}
+                        precision: {enum: [f32, bf16]}
+                        reference:
+                          description: The golden-output check on the backend that serves the model.
+                          type: object
+                          properties:
+                            backend: {$ref: '#/components/schemas/Backend'}
+                            max_abs_diff: {type: number}
+                            mean_abs_diff: {type: number}
+                            tolerance:
+                              type: object
+                              properties: {max_abs: {type: number}, mean_abs: {type: number}}
+                            passed: {type: boolean}
+                        fallbacks:
+                          description: Backends passed over for this model, and why.
+                          type: array
+                          items: {type: string}
         '503': {$ref: '#/components/responses/Unavailable'}
   /metrics:
     get:
@@ -174,6 +195,13 @@ paths:
             application/yaml: {schema: {}}
 components:
   schemas:
+    Backend:
+      description: The execution provider and precision that run a model.
+      type: object
+      required: [ep, precision]
+      properties:
+        ep: {enum: [openvino, cpu]}
+        precision: {enum: [f32, bf16]}
     StructureId:
       type: string
       description: A 4-character PDB ID (5IY4), an extended PDB ID (pdb_00005iy4) or an AlphaFold DB ID (AF-P69905-F1). Nothing else reaches the network.

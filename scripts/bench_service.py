@@ -1,35 +1,47 @@
 #!/usr/bin/env python3
-"""Latency and throughput of a running render service (stdlib only).
+"""Latency and throughput of the render service (stdlib only), per backend.
 
-Renders 5IY4 (uploaded as inline text) at each size, each request with a
-slightly different viewport so the PNG cache never answers, and prints the
-median latency; then the throughput at a given concurrency.
+Renders 5IY4 (uploaded as inline text, fitted) at each size, each request
+with a slightly different viewport so the PNG cache never answers, and
+reports the median latency; then the throughput at a given concurrency.
 
-usage: scripts/bench_service.py --url http://127.0.0.1:8080 --style chalk
-       [--sizes 256,512,1024] [--repeats 7] [--concurrency 4] [--requests 16]
+By default it starts the service itself once per --configs entry (the
+release binary, the bundled models), so the execution providers, precisions
+and worker x thread splits are measured in one run, side by side, with the
+ratio to the first entry:
+
+    scripts/bench_service.py --style chalk \\
+        --configs cpu-f32,openvino-bf16,openvino-bf16:w2:t1
+
+A config is EP-PRECISION[:wWORKERS][:tTHREADS] (workers: renders at once;
+threads: intra-op threads per inference; 0 = the service's default).
+--url measures one service that is already running instead.
 """
 import argparse
 import concurrent.futures as cf
+import itertools
 import json
+import os
 import pathlib
+import socket
 import statistics
+import subprocess
+import sys
 import time
 import urllib.request
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT.parent / "shared" / "structures" / "examples" / "5iy4.pdb"
-counter = 0
+BIN = ROOT / "target" / "release" / "prot2prot"
+counter = itertools.count(1)
 
 
 def render(url: str, text: str, style: str, size: int) -> float:
-    global counter
-    counter += 1
     body = json.dumps({
         "structure": text, "style": style, "size": size,
-        "viewport": {"euler": {"x": counter * 0.01}, "fit": True},
+        "viewport": {"euler": {"x": next(counter) * 0.01}, "fit": True},
     }).encode()
-    req = urllib.request.Request(url + "/v1/render", data=body,
-                                 headers={"content-type": "application/json"})
+    req = urllib.request.Request(url + "/v1/render", data=body, headers={"content-type": "application/json"})
     t = time.perf_counter()
     with urllib.request.urlopen(req, timeout=120) as r:
         r.read()
@@ -37,30 +49,95 @@ def render(url: str, text: str, style: str, size: int) -> float:
     return time.perf_counter() - t
 
 
+def measure(url: str, a, text: str) -> dict:
+    render(url, text, a.style, 256)  # first request: connection, caches
+    out = {}
+    for size in a.sizes:
+        times = [render(url, text, a.style, size) for _ in range(a.repeats)]
+        out[f"latency {size}² (ms)"] = statistics.median(times) * 1e3
+    t = time.perf_counter()
+    with cf.ThreadPoolExecutor(a.concurrency) as pool:
+        list(pool.map(lambda _: render(url, text, a.style, a.throughput_size), range(a.requests)))
+    out[f"throughput c={a.concurrency} {a.throughput_size}² (renders/s)"] = a.requests / (time.perf_counter() - t)
+    return out
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start(config: str) -> tuple[subprocess.Popen, str]:
+    parts = config.split(":")
+    ep, precision = parts[0].split("-")
+    args = [str(BIN), "serve", "--ep", ep, "--precision", precision]
+    for p in parts[1:]:
+        flag = {"w": "--render-workers", "t": "--threads"}[p[0]]
+        args += [flag, p[1:]]
+    port = free_port()
+    url = f"http://127.0.0.1:{port}"
+    env = dict(os.environ, PROT2PROT_BIND=f"127.0.0.1:{port}", PROT2PROT_LOG="warn")
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if proc.poll() is not None:
+            raise SystemExit(f"{config}: service exited {proc.returncode}: {proc.stderr.read().decode()[-2000:]}")
+        try:
+            with urllib.request.urlopen(url + "/readyz", timeout=2) as r:
+                ready = json.load(r)
+            served = {(m["ep"], m["precision"]) for m in ready["models"]}
+            if served != {(ep, precision)}:
+                proc.kill()
+                raise SystemExit(f"{config}: the service serves {served}, not {ep}-{precision}")
+            return proc, url
+        except (OSError, ValueError):
+            time.sleep(0.3)
+    proc.kill()
+    raise SystemExit(f"{config}: not ready within 120 s")
+
+
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--url", default="http://127.0.0.1:8080")
-    ap.add_argument("--style", required=True)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--url", help="measure this running service instead of starting one per config")
+    ap.add_argument("--configs", default="cpu-f32,openvino-bf16")
+    ap.add_argument("--style", default="chalk")
     ap.add_argument("--sizes", default="256,512,1024")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--concurrency", type=int, default=4)
-    ap.add_argument("--requests", type=int, default=16)
+    ap.add_argument("--requests", type=int, default=40)
     ap.add_argument("--throughput-size", type=int, default=512)
     a = ap.parse_args()
+    a.sizes = [int(s) for s in a.sizes.split(",")]
     text = EXAMPLE.read_text()
-    render(a.url, text, a.style, 256)  # warm-up
-    for size in map(int, a.sizes.split(",")):
-        times = [render(a.url, text, a.style, size) for _ in range(a.repeats)]
-        print(f"latency {size}x{size}: median {statistics.median(times) * 1e3:.0f} ms "
-              f"(min {min(times) * 1e3:.0f}, max {max(times) * 1e3:.0f}, n={len(times)})")
-    t = time.perf_counter()
-    with cf.ThreadPoolExecutor(a.concurrency) as pool:
-        lat = list(pool.map(lambda _: render(a.url, text, a.style, a.throughput_size),
-                            range(a.requests)))
-    wall = time.perf_counter() - t
-    print(f"throughput at concurrency {a.concurrency}, {a.throughput_size}x{a.throughput_size}: "
-          f"{a.requests / wall:.2f} renders/s ({a.requests} in {wall:.1f} s; "
-          f"median latency {statistics.median(lat) * 1e3:.0f} ms)")
+    results = {}
+    if a.url:
+        results[a.url] = measure(a.url, a, text)
+    else:
+        if not BIN.is_file():
+            raise SystemExit(f"{BIN} missing: run `make build`")
+        for config in a.configs.split(","):
+            proc, url = start(config)
+            try:
+                results[config] = measure(url, a, text)
+            finally:
+                proc.terminate()
+                proc.wait(timeout=30)
+            print(f"measured {config}", file=sys.stderr)
+    names = list(results)
+    rows = list(results[names[0]])
+    width = max(len(r) for r in rows)
+    print(f"5IY4 fitted, style {a.style}, medians of {a.repeats}; throughput over {a.requests} requests")
+    print(f"| {'':<{width}} | " + " | ".join(names) + " |")
+    print(f"|{'-' * (width + 2)}|" + "|".join("-" * (len(n) + 2) for n in names) + "|")
+    for r in rows:
+        base = results[names[0]][r]
+        cells = []
+        for n in names:
+            v = results[n][r]
+            ratio = (base / v if "latency" in r else v / base) if n != names[0] else None
+            cells.append(f"{v:.1f}" + (f" ({ratio:.1f}×)" if ratio else ""))
+        print(f"| {r:<{width}} | " + " | ".join(c.ljust(len(n)) for c, n in zip(cells, names)) + " |")
 
 
 if __name__ == "__main__":

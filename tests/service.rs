@@ -243,7 +243,28 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
     )
     .unwrap();
     assert_eq!(st["styles"][0]["style"], "test");
-    assert_eq!(c.get(s.url("/readyz")).send().await.unwrap().status(), 200);
+    // The test model records no bf16 tolerance: OpenVINO f32 serves it.
+    assert_eq!(
+        st["styles"][0]["models"][0]["backend"],
+        serde_json::json!({"ep": "openvino", "precision": "f32"})
+    );
+    let ready = c.get(s.url("/readyz")).send().await.unwrap();
+    assert_eq!(ready.status(), 200);
+    let ready: serde_json::Value = ready.json().await.unwrap();
+    let m0 = &ready["models"][0];
+    assert_eq!(
+        (m0["ep"].as_str(), m0["precision"].as_str()),
+        (Some("openvino"), Some("f32")),
+        "{ready}"
+    );
+    assert_eq!(m0["reference"]["passed"], true, "{ready}");
+    assert!(
+        m0["fallbacks"][0]
+            .as_str()
+            .unwrap()
+            .contains("no bf16 tolerance"),
+        "{ready}"
+    );
     let spec = c
         .get(s.url("/openapi.yaml"))
         .send()
@@ -280,6 +301,63 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
     assert!(value("prot2prot_render_stage_duration_seconds_count{stage=\"colorize\"}") >= 1.0);
     assert!(value("prot2prot_structure_fetches_total{result=\"mirror\"}") >= 1.0);
     assert!(m.contains("prot2prot_render_queue_depth"));
+    assert!(
+        m.contains(
+            r#"prot2prot_model_backend_info{ep="openvino",model="test-unet",precision="f32"} 1"#
+        ),
+        "{m}"
+    );
+}
+
+#[tokio::test]
+async fn new_views_of_one_structure_parse_it_once() {
+    let s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
+    let text = std::fs::read_to_string(common::structure("examples/5iy4.pdb")).unwrap();
+    let render = |x: f32, hydrogens: bool| {
+        let body = serde_json::json!({"structure": text, "style": "test", "size": 256,
+            "viewport": {"euler": {"x": x}, "fit": true}, "hydrogens": hydrogens});
+        c.post(s.url("/v1/render")).json(&body).send()
+    };
+    for x in [0.0, 10.0, 20.0] {
+        let r = render(x, true).await.unwrap();
+        assert_eq!(r.status(), 200);
+        assert_eq!(
+            r.headers()["x-cache"],
+            "miss",
+            "a new viewport is a new render"
+        );
+    }
+    // Other filters: another parse.
+    let r = render(0.0, false).await.unwrap();
+    assert_eq!(r.status(), 200, "{:?}", r.text().await);
+    let m = c
+        .get(s.url("/metrics"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let value = |prefix: &str| -> f64 {
+        m.lines()
+            .find(|l| l.starts_with(prefix))
+            .and_then(|l| l.rsplit(' ').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{prefix} missing in metrics:\n{m}"))
+    };
+    assert_eq!(
+        value(r#"prot2prot_structure_cache_total{result="hit"}"#),
+        2.0
+    );
+    assert_eq!(
+        value(r#"prot2prot_structure_cache_total{result="miss"}"#),
+        2.0
+    );
+    assert_eq!(
+        value(r#"prot2prot_render_stage_duration_seconds_count{stage="load"}"#),
+        2.0
+    );
 }
 
 #[tokio::test]

@@ -155,6 +155,8 @@ struct StyleInfo {
 struct ModelInfo {
     id: String,
     sizes: Vec<u32>,
+    /// The execution provider and precision serving it.
+    backend: crate::generator::Backend,
     sketch_version: String,
     sha256: String,
     quality: serde_json::Value,
@@ -168,6 +170,7 @@ pub async fn styles(State(state): State<Shared>) -> Json<serde_json::Value> {
         let info = ModelInfo {
             id: e.id.clone(),
             sizes: e.sizes.clone(),
+            backend: m.generator.backend,
             sketch_version: e.sketch_version.clone(),
             sha256: e.sha256.clone(),
             quality: e.quality.clone(),
@@ -209,10 +212,23 @@ pub async fn readyz(State(state): State<Shared>) -> Response {
         .models
         .models
         .iter()
-        .map(|m| serde_json::json!({"id": m.entry.id, "max_abs_diff": m.reference.max_abs_diff}))
+        .map(|m| {
+            serde_json::json!({
+                "id": m.entry.id,
+                "ep": m.generator.backend.ep,
+                "precision": m.generator.backend.precision,
+                "reference": m.reference,
+                "fallbacks": m.fallbacks,
+            })
+        })
         .collect();
     if state.models.ready() {
-        return Json(serde_json::json!({"ready": true, "models": models})).into_response();
+        return Json(serde_json::json!({
+            "ready": true,
+            "models": models,
+            "openvino_unavailable": state.models.plugin_error,
+        }))
+        .into_response();
     }
     let detail = if state.models.models.is_empty() && state.models.refused.is_empty() {
         format!("no models are installed in {}", state.models.dir.display())

@@ -1,9 +1,10 @@
 //! Prometheus metrics: requests by route and status, latency histograms
-//! per route and per render stage, queue depth, cache hits, fetches.
+//! per route and per render stage, queue depth, cache hits, fetches, and
+//! the execution provider and precision serving each model.
 
 use prometheus::{
-    Encoder, HistogramOpts, HistogramVec, IntCounter, IntCounterVec, IntGauge, Opts, Registry,
-    TextEncoder,
+    Encoder, HistogramOpts, HistogramVec, IntCounter, IntCounterVec, IntGauge, IntGaugeVec, Opts,
+    Registry, TextEncoder,
 };
 
 pub struct Metrics {
@@ -17,6 +18,8 @@ pub struct Metrics {
     pub cache_misses: IntCounter,
     pub fetches: IntCounterVec,
     pub rejected: IntCounter,
+    pub structure_cache: IntCounterVec,
+    pub model_backend: IntGaugeVec,
 }
 
 const BUCKETS: &[f64] = &[
@@ -70,6 +73,22 @@ impl Metrics {
             "Renders rejected because the queue was full or the deadline passed",
         )
         .expect("static metric definition");
+        let structure_cache = IntCounterVec::new(
+            Opts::new(
+                "structure_cache_total",
+                "Parsed-structure cache look-ups, by result (hit, miss)",
+            ),
+            &["result"],
+        )
+        .expect("static metric definition");
+        let model_backend = IntGaugeVec::new(
+            Opts::new(
+                "model_backend_info",
+                "1 for the execution provider and precision serving each model",
+            ),
+            &["model", "ep", "precision"],
+        )
+        .expect("static metric definition");
         for c in [
             Box::new(requests.clone()) as Box<dyn prometheus::core::Collector>,
             Box::new(request_seconds.clone()),
@@ -80,6 +99,8 @@ impl Metrics {
             Box::new(cache_misses.clone()),
             Box::new(fetches.clone()),
             Box::new(rejected.clone()),
+            Box::new(structure_cache.clone()),
+            Box::new(model_backend.clone()),
         ] {
             registry.register(c).expect("metric names are unique");
         }
@@ -94,6 +115,8 @@ impl Metrics {
             cache_misses,
             fetches,
             rejected,
+            structure_cache,
+            model_backend,
         }
     }
 

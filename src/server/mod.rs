@@ -2,6 +2,7 @@
 //! request, then call [`render::execute`], which runs the library pipeline
 //! on the blocking pool under a bounded render queue.
 
+pub mod cache;
 pub mod config;
 pub mod fetch;
 pub mod handlers;
@@ -36,6 +37,7 @@ pub struct AppState {
     pub metrics: metrics::Metrics,
     pub queue: render::Queue,
     pub cache: render::PngCache,
+    pub structures: render::StructureCache,
 }
 
 pub type Shared = Arc<AppState>;
@@ -43,11 +45,20 @@ pub type Shared = Arc<AppState>;
 impl AppState {
     pub fn new(config: Config, models: Registry) -> Result<AppState, String> {
         let fetcher = fetch::Fetcher::new(config.fetch_config())?;
+        let metrics = metrics::Metrics::new();
+        for m in &models.models {
+            let b = m.generator.backend;
+            metrics
+                .model_backend
+                .with_label_values(&[m.entry.id.as_str(), b.ep_name(), b.precision_name()])
+                .set(1);
+        }
         Ok(AppState {
             queue: render::Queue::new(config.workers(), config.queue),
             cache: render::PngCache::new(config.cache_bytes),
+            structures: render::StructureCache::new(config.structure_cache_bytes),
             fetcher,
-            metrics: metrics::Metrics::new(),
+            metrics,
             models,
             config,
         })

@@ -1,18 +1,18 @@
 //! Request execution: structure bytes + validated options → PNG, through
 //! the PNG cache, a bounded render queue and the blocking thread pool.
 
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use axum::body::Bytes;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use lru::LruCache;
 use sha2::{Digest, Sha256};
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 use super::Shared;
+use super::cache::{BoundedLru, Weigh};
 use super::fetch::{Origin, StructureId};
 use super::options::{Job, Output};
 use super::problem::Problem;
@@ -92,43 +92,16 @@ pub struct Finished {
     pub render_ms: f64,
 }
 
-/// LRU of finished PNGs, bounded in bytes.
-pub struct PngCache {
-    inner: Mutex<(LruCache<[u8; 32], Finished>, usize)>,
-    max_bytes: usize,
-}
-
-impl PngCache {
-    pub fn new(max_bytes: usize) -> PngCache {
-        PngCache {
-            inner: Mutex::new((LruCache::unbounded(), 0)),
-            max_bytes,
-        }
-    }
-
-    fn get(&self, key: &[u8; 32]) -> Option<Finished> {
-        let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
-        g.0.get(key).cloned()
-    }
-
-    fn put(&self, key: [u8; 32], value: Finished) {
-        let size = value.png.len();
-        if size > self.max_bytes {
-            return;
-        }
-        let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(old) = g.0.put(key, value) {
-            g.1 -= old.png.len();
-        }
-        g.1 += size;
-        while g.1 > self.max_bytes {
-            match g.0.pop_lru() {
-                Some((_, v)) => g.1 -= v.png.len(),
-                None => break,
-            }
-        }
+impl Weigh for Finished {
+    fn bytes(&self) -> usize {
+        self.png.len()
     }
 }
+
+/// Finished PNGs by request key.
+pub type PngCache = BoundedLru<Finished>;
+/// Parsed structures by (content, name, filters).
+pub type StructureCache = BoundedLru<Arc<Structure>>;
 
 fn etag_of(key: &[u8; 32]) -> String {
     format!("\"{}\"", hex::encode(&key[..16]))
@@ -206,8 +179,9 @@ pub async fn execute(
             (id.as_str().to_string(), r?.0)
         }
     };
+    let content: [u8; 32] = Sha256::digest(&bytes).into();
     let mut h = Sha256::new();
-    h.update(Sha256::digest(&bytes));
+    h.update(content);
     h.update(job.canonical().as_bytes());
     h.update(model_sha.as_bytes());
     let key: [u8; 32] = h.finalize().into();
@@ -256,7 +230,7 @@ pub async fn execute(
         // The permit lives as long as the work, even if the client gave up.
         let _permit = permit;
         st.metrics.renders_in_flight.inc();
-        let out = run_blocking(&st, &name, &bytes, &job, mode, &model_id);
+        let out = run_blocking(&st, &name, &bytes, content, &job, mode, &model_id);
         st.metrics.renders_in_flight.dec();
         out
     });
@@ -280,22 +254,51 @@ pub async fn execute(
     Ok(respond(&finished, &etag, false))
 }
 
-fn run_blocking(
+/// The parsed structure, from the cache when this content, name and
+/// filters were parsed before.
+fn load_structure(
     st: &Shared,
     name: &str,
     bytes: &[u8],
+    content: [u8; 32],
     job: &Job,
-    mode: SketchMode,
-    model_id: &str,
-) -> Result<Finished, Problem> {
+) -> Result<Arc<Structure>, Problem> {
+    let mut h = Sha256::new();
+    h.update(content);
+    h.update(name.as_bytes());
+    h.update([0]);
+    h.update(format!("{:?}", job.filters).as_bytes());
+    let key: [u8; 32] = h.finalize().into();
+    if let Some(s) = st.structures.get(&key) {
+        st.metrics.structure_cache.with_label_values(&["hit"]).inc();
+        return Ok(s);
+    }
+    st.metrics
+        .structure_cache
+        .with_label_values(&["miss"])
+        .inc();
     let limits = LoadLimits {
         max_bytes: st.config.max_structure_bytes,
         max_atoms: st.config.max_atoms,
         max_frames: st.config.max_frames,
     };
     let t = Instant::now();
-    let structure = Structure::from_bytes(bytes, name, &job.filters, &limits)?;
+    let s = Arc::new(Structure::from_bytes(bytes, name, &job.filters, &limits)?);
     st.metrics.stage("load", t.elapsed().as_secs_f64());
+    st.structures.put(key, s.clone());
+    Ok(s)
+}
+
+fn run_blocking(
+    st: &Shared,
+    name: &str,
+    bytes: &[u8],
+    content: [u8; 32],
+    job: &Job,
+    mode: SketchMode,
+    model_id: &str,
+) -> Result<Finished, Problem> {
+    let structure = load_structure(st, name, bytes, content, job)?;
     let (image, scene) = match job.output {
         Output::Render => {
             let req = RenderRequest {
