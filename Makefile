@@ -84,6 +84,8 @@ export: build training/pix2pix/.venv/.installed
 lint:
 	cargo fmt --all -- --check
 	cargo clippy --locked --all-targets -- -D warnings
+	# The library and CLI build without the HTTP layer (feature `server`).
+	cargo check --locked --no-default-features --lib --bins
 
 test: setup lint test-model
 	cargo test --locked --release

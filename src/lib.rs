@@ -4,7 +4,9 @@
 //! Stages, one module each: [`structure`] (PDB/mmCIF input) → [`viewport`]
 //! and [`scene`] (camera; geometry in [`geometry`]) → [`sketch`] →
 //! [`generator`] (ONNX Runtime; models in [`models`]) → [`colorize`] →
-//! [`encode`]. [`pipeline`] strings them together for every caller.
+//! [`encode`]. [`pipeline`] strings them together for every caller. The HTTP
+//! service (`server`) is the default feature `server`; without it nothing
+//! here depends on an HTTP stack.
 
 // Per-channel loops (`for k in 0..3`) read clearer than zipped iterators
 // in the pixel code.
@@ -18,6 +20,7 @@ pub mod geometry;
 pub mod models;
 pub mod pipeline;
 pub mod scene;
+#[cfg(feature = "server")]
 pub mod server;
 pub mod sketch;
 pub mod structure;

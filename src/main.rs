@@ -33,6 +33,7 @@ enum Command {
     /// List the installed models.
     Models(ModelArgs),
     /// Run the HTTP render service.
+    #[cfg(feature = "server")]
     Serve(Box<prot2prot::server::Config>),
 }
 
@@ -141,6 +142,7 @@ fn main() -> ExitCode {
         Command::Sketch(a) => sketch(a),
         Command::Verify(a) => verify(a),
         Command::Models(a) => list_models(a),
+        #[cfg(feature = "server")]
         Command::Serve(c) => serve(*c),
     };
     match result {
@@ -354,88 +356,11 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+#[cfg(feature = "server")]
 fn serve(config: prot2prot::server::Config) -> Result<(), Failure> {
-    use prot2prot::server::config::LogFormat;
-    let filter = tracing_subscriber::EnvFilter::try_from_env("PROT2PROT_LOG")
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter);
-    match config.log_format {
-        LogFormat::Json => builder.json().init(),
-        LogFormat::Text => builder.init(),
-    }
-    // A service without usable models still starts (and says so on
-    // /readyz) so that operators can see why; a forced EP or precision that
-    // cannot be had is a start-up error.
-    let session = prot2prot::generator::SessionOptions {
-        intra_threads: config.threads(),
-        ..config.model.session.clone()
-    };
-    tracing::info!(
-        workers = config.workers(),
-        threads = session.intra_threads,
-        "render workers"
-    );
-    let registry = match Registry::load(&config.model.models, &session) {
-        Ok(r) => r,
-        Err(e @ prot2prot::error::ModelError::Backend(_)) => {
-            return Err(Failure::Model(e.to_string()));
-        }
-        Err(e) => {
-            tracing::error!(error = %e, "no models loaded");
-            Registry {
-                dir: config.model.models.clone(),
-                models: Vec::new(),
-                refused: vec![prot2prot::models::Refused {
-                    id: "manifest".into(),
-                    error: e,
-                }],
-                plugin_error: None,
-            }
-        }
-    };
-    if let Some(e) = &registry.plugin_error {
-        tracing::warn!(error = %e, "OpenVINO EP unavailable: serving on the CPU EP");
-    }
-    for m in &registry.models {
-        tracing::info!(model = %m.entry.id, backend = %m.reference.backend, check = %m.reference.summary(), "model loaded");
-        for f in &m.fallbacks {
-            tracing::warn!(model = %m.entry.id, passed_over = %f, "model falls back");
-        }
-    }
-    for r in &registry.refused {
-        tracing::error!(model = %r.id, error = %r.error, "model refused");
-    }
-    if config.model.session.ep == prot2prot::generator::EpChoice::Openvino
-        && !registry.refused.is_empty()
-    {
-        return Err(Failure::Model(format!(
-            "--ep openvino: {} model(s) cannot be served on OpenVINO: {}",
-            registry.refused.len(),
-            registry
-                .refused
-                .iter()
-                .map(|r| format!("{}: {}", r.id, r.error))
-                .collect::<Vec<_>>()
-                .join("; ")
-        )));
-    }
-    if registry.models.is_empty() && registry.refused.is_empty() {
-        tracing::warn!(dir = %config.model.models.display(), "no product models installed; /readyz reports not ready");
-    }
-    // Warm before listening: /readyz answers only once every served size ran.
-    match registry.warm_up() {
-        Ok(runs) => {
-            for (model, size, s) in runs {
-                tracing::info!(model = %model, size, ms = format!("{:.0}", s * 1e3), "warmed up");
-            }
-        }
-        Err(e) => return Err(Failure::Model(format!("warm-up inference failed: {e}"))),
-    }
-    let state = prot2prot::server::AppState::new(config, registry).map_err(Failure::Other)?;
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .map_err(|e| Failure::Other(e.to_string()))?;
-    rt.block_on(prot2prot::server::serve(std::sync::Arc::new(state)))
-        .map_err(|e| Failure::Other(format!("server: {e}")))
+    use prot2prot::server::start::StartError;
+    prot2prot::server::start::run(config).map_err(|e| match e {
+        StartError::Model(m) => Failure::Model(m),
+        StartError::Other(m) => Failure::Other(m),
+    })
 }

@@ -619,7 +619,10 @@ async fn responses_match_the_openapi_spec() {
     ])
     .await;
     let st = common::root().join(".venv/bin/schemathesis");
+    // Its cache (.schemathesis/) goes to a scratch folder, not the repository.
+    let scratch = tempfile::tempdir().unwrap();
     let out = tokio::process::Command::new(st)
+        .current_dir(scratch.path())
         .arg("run")
         .arg(common::root().join("openapi.yaml"))
         .args(["--url", &s.base])

@@ -9,7 +9,9 @@ pub mod handlers;
 pub mod metrics;
 pub mod options;
 pub mod problem;
+pub mod queue;
 pub mod render;
+pub mod start;
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -35,7 +37,7 @@ pub struct AppState {
     pub models: Registry,
     pub fetcher: fetch::Fetcher,
     pub metrics: metrics::Metrics,
-    pub queue: render::Queue,
+    pub queue: queue::Queue,
     pub cache: render::PngCache,
     pub structures: render::StructureCache,
 }
@@ -54,7 +56,7 @@ impl AppState {
                 .set(1);
         }
         Ok(AppState {
-            queue: render::Queue::new(config.workers(), config.queue),
+            queue: queue::Queue::new(config.workers(), config.queue),
             cache: render::PngCache::new(config.cache_bytes),
             structures: render::StructureCache::new(config.structure_cache_bytes),
             fetcher,

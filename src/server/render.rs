@@ -2,20 +2,19 @@
 //! the PNG cache, a bounded render queue and the blocking thread pool.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use axum::body::Bytes;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use sha2::{Digest, Sha256};
-use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 use super::Shared;
 use super::cache::{BoundedLru, Weigh};
 use super::fetch::{Origin, StructureId};
 use super::options::{Job, Output};
 use super::problem::Problem;
+use super::queue::Rejected;
 use crate::pipeline::{self, RenderRequest};
 use crate::sketch::SketchMode;
 use crate::structure::{LoadLimits, Structure};
@@ -24,61 +23,6 @@ use crate::structure::{LoadLimits, Structure};
 pub enum Source {
     Upload { name: String, bytes: Bytes },
     Id(StructureId),
-}
-
-/// A bounded render queue: `workers` renders run, at most `max_waiting`
-/// wait; anyone beyond is turned away at once rather than queued without
-/// bound.
-pub struct Queue {
-    permits: Arc<Semaphore>,
-    waiting: AtomicUsize,
-    max_waiting: usize,
-}
-
-struct Waiting<'a>(&'a AtomicUsize, &'a prometheus::IntGauge);
-
-impl Drop for Waiting<'_> {
-    fn drop(&mut self) {
-        let n = self.0.fetch_sub(1, Ordering::SeqCst) - 1;
-        self.1.set(n as i64);
-    }
-}
-
-impl Queue {
-    pub fn new(workers: usize, max_waiting: usize) -> Queue {
-        Queue {
-            permits: Arc::new(Semaphore::new(workers.max(1))),
-            waiting: AtomicUsize::new(0),
-            max_waiting,
-        }
-    }
-
-    async fn acquire(&self, depth: &prometheus::IntGauge) -> Result<OwnedSemaphorePermit, Problem> {
-        if let Ok(p) = self.permits.clone().try_acquire_owned() {
-            return Ok(p);
-        }
-        let before = self.waiting.fetch_add(1, Ordering::SeqCst);
-        let _guard = Waiting(&self.waiting, depth);
-        depth.set(before as i64 + 1);
-        if before >= self.max_waiting {
-            return Err(Problem::new(
-                StatusCode::SERVICE_UNAVAILABLE,
-                "queue-full",
-                "Render queue is full",
-                format!("{before} renders are already waiting; retry shortly"),
-            )
-            .retry_after(1));
-        }
-        self.permits.clone().acquire_owned().await.map_err(|_| {
-            Problem::new(
-                StatusCode::SERVICE_UNAVAILABLE,
-                "shutting-down",
-                "Service is shutting down",
-                "retry on another instance",
-            )
-            .retry_after(5)
-        })
-    }
 }
 
 /// A finished render, as cached and served.
@@ -219,9 +163,24 @@ pub async fn execute(
     .await
     {
         Ok(Ok(p)) => p,
-        Ok(Err(p)) => {
+        Ok(Err(r)) => {
             state.metrics.rejected.inc();
-            return Err(p);
+            return Err(match r {
+                Rejected::Full { waiting } => Problem::new(
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    "queue-full",
+                    "Render queue is full",
+                    format!("{waiting} renders are already waiting; retry shortly"),
+                )
+                .retry_after(1),
+                Rejected::Closed => Problem::new(
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    "shutting-down",
+                    "Service is shutting down",
+                    "retry on another instance",
+                )
+                .retry_after(5),
+            });
         }
         Err(_) => return Err(too_late()),
     };
