@@ -1,0 +1,188 @@
+//! The band driver: bins atoms by the bands of rows they touch, paints
+//! the bands in parallel (each sorted front to back) and paints one
+//! atom's disc into a band.
+
+use image::RgbImage;
+use rayon::prelude::*;
+
+use super::canvas::{BAND_ROWS, Canvas};
+use super::disc::{self, Disc, ProjectedAtom, REACH_PAST_RADIUS, coverage, square_or_never};
+use super::{Sketch, SketchMode};
+use crate::scene::Scene;
+
+/// Floor and ceiling clamped to [0, size] (coordinates are far below
+/// i32::MAX; casts saturate anyway).
+#[inline(always)]
+fn floor_clamped(v: f32, size: usize) -> usize {
+    let t = v as i32;
+    let f = if (t as f32) > v { t - 1 } else { t };
+    f.clamp(0, size as i32) as usize
+}
+
+#[inline(always)]
+fn ceil_clamped(v: f32, size: usize) -> usize {
+    let t = v as i32;
+    let c = if (t as f32) < v { t + 1 } else { t };
+    c.clamp(0, size as i32) as usize
+}
+
+/// Pixel range [lo, hi) whose centres x + 0.5 lie within `half_width` of
+/// `cx`, clipped to the canvas (empty when lo ≥ hi).
+#[inline(always)]
+fn pixel_span(cx: f32, half_width: f32, size: usize) -> (usize, usize) {
+    let lo = ceil_clamped(cx - half_width - 0.5, size);
+    // floor(v) + 1: the first pixel past the range.
+    let hi = floor_clamped(cx + half_width + 0.5, size);
+    (lo, hi)
+}
+
+/// Atom indices grouped by band (counting sort, input order within a
+/// band); an atom is listed in every band its footprint may touch.
+struct BandBins {
+    /// Band b's atoms are `atoms[start[b]..start[b + 1]]`.
+    start: Vec<u32>,
+    atoms: Vec<u32>,
+}
+
+impl BandBins {
+    fn new(atoms: &[ProjectedAtom], size: usize, band_count: usize) -> BandBins {
+        let bands_touched = |a: &ProjectedAtom| {
+            let reach = a.radius_px + REACH_PAST_RADIUS;
+            let y0 = floor_clamped(a.v - reach, size);
+            let y1 = ceil_clamped(a.v + reach, size);
+            (y0 / BAND_ROWS, y1.div_ceil(BAND_ROWS))
+        };
+        let mut start = vec![0u32; band_count + 1];
+        for a in atoms {
+            let (first, end) = bands_touched(a);
+            for band in first..end {
+                start[band + 1] += 1;
+            }
+        }
+        for band in 0..band_count {
+            start[band + 1] += start[band];
+        }
+        let mut next_slot = start.clone();
+        let mut binned = vec![0u32; start[band_count] as usize];
+        for (i, a) in atoms.iter().enumerate() {
+            let (first, end) = bands_touched(a);
+            for band in first..end {
+                binned[next_slot[band] as usize] = i as u32;
+                next_slot[band] += 1;
+            }
+        }
+        BandBins {
+            start,
+            atoms: binned,
+        }
+    }
+
+    fn band(&self, band: usize) -> &[u32] {
+        &self.atoms[self.start[band] as usize..self.start[band + 1] as usize]
+    }
+}
+
+/// Draws the scene's sketch (and its simple variant when `simple`).
+pub(super) fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
+    let size = scene.projection.size as usize;
+    let atoms = disc::project_atoms(scene);
+    let band_count = size.div_ceil(BAND_ROWS);
+    let bins = BandBins::new(&atoms, size, band_count);
+
+    let mut full_img = RgbImage::new(size as u32, size as u32);
+    let mut simple_img = simple.then(|| RgbImage::new(size as u32, size as u32));
+    // Bands are independent: draw them in parallel, each worker reusing
+    // its canvases.
+    let band_bytes = BAND_ROWS * size * 3;
+    let full_bands = full_img.as_mut().par_chunks_mut(band_bytes);
+    let simple_bands: Vec<Option<&mut [u8]>> = match simple_img.as_mut() {
+        Some(img) => img.as_mut().chunks_mut(band_bytes).map(Some).collect(),
+        None => (0..band_count).map(|_| None).collect(),
+    };
+    full_bands.zip(simple_bands).enumerate().for_each_init(
+        || {
+            (
+                Canvas::new(size),
+                simple.then(|| Canvas::new(size)),
+                Vec::new(),
+            )
+        },
+        |(full, simple_canvas, band_atoms), (band, (full_out, simple_out))| {
+            let first_row = band * BAND_ROWS;
+            let rows = (size - first_row).min(BAND_ROWS);
+            full.reset(first_row, rows);
+            if let Some(canvas) = simple_canvas.as_mut() {
+                canvas.reset(first_row, rows);
+            }
+            // Front to back (nearest first). The stable radix sort keeps
+            // input order among equal depths; sorting per band keeps it in
+            // cache and in parallel.
+            // Whole records are sorted, not indices, so drawing reads them
+            // sequentially (random reads of a million atoms miss cache).
+            band_atoms.clear();
+            band_atoms.extend(bins.band(band).iter().map(|&i| atoms[i as usize]));
+            radsort::sort_by_key(band_atoms, |a: &ProjectedAtom| a.depth);
+            for a in band_atoms.iter() {
+                let disc = Disc::new(a, scene.d_max, mode);
+                paint_disc(&disc, full, simple_canvas.as_mut());
+            }
+            full.write_into(full_out);
+            if let (Some(canvas), Some(out)) = (simple_canvas.as_ref(), simple_out) {
+                canvas.write_into(out);
+            }
+        },
+    );
+    Sketch {
+        full: full_img,
+        simple: simple_img,
+    }
+}
+
+/// Paints one atom's part within the current band.
+fn paint_disc(disc: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
+    let width = full.width;
+    let (outer, solid) = disc.outer_and_solid_radius();
+    let band_end = full.first_row + full.rows;
+    let y0 = floor_clamped(disc.cy - outer, band_end).max(full.first_row);
+    let y1 = ceil_clamped(disc.cy + outer, band_end).max(full.first_row);
+    let x0 = floor_clamped(disc.cx - outer, width);
+    let x1 = ceil_clamped(disc.cx + outer, width);
+    let simple_hidden = simple.as_ref().is_none_or(|c| c.all_opaque(x0, x1, y0, y1));
+    if simple_hidden && full.all_opaque(x0, x1, y0, y1) {
+        return;
+    }
+    let outer_sq = outer * outer;
+    let solid_sq = square_or_never(solid);
+    let zones = disc.flat_zones();
+    let [red, green, _] = disc.colors[0];
+    for y in y0..y1 {
+        let dy = y as f32 + 0.5 - disc.cy;
+        let dy_sq = dy * dy;
+        if dy_sq >= outer_sq {
+            continue;
+        }
+        let (lo, hi) = pixel_span(disc.cx, (outer_sq - dy_sq).sqrt(), width);
+        // Only open (not yet opaque) pixels are visited; each is shaded as
+        // solid inside the solid radius and with the full edge layers
+        // outside.
+        let row = y - full.first_row;
+        full.for_each_open(row, lo, hi, |full: &mut Canvas, x: usize| {
+            let dx = x as f32 + 0.5 - disc.cx;
+            let dist_sq = dx * dx + dy_sq;
+            if dist_sq <= solid_sq {
+                let blue = disc.solid_blue(dist_sq, &zones);
+                full.add_under(x, row, [red, green, blue], 1.0);
+            } else {
+                let (color, alpha) = disc.composite_layers(dist_sq.sqrt());
+                full.add_under(x, row, color, alpha);
+            }
+        });
+        if let Some(canvas) = simple.as_deref_mut() {
+            canvas.for_each_open(row, lo, hi, |canvas: &mut Canvas, x: usize| {
+                let dx = x as f32 + 0.5 - disc.cx;
+                let alpha = coverage(disc.radii[0], (dx * dx + dy_sq).sqrt());
+                canvas.add_under(x, row, disc.colors[0].map(|v| v * alpha), alpha);
+            });
+        }
+    }
+}
