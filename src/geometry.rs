@@ -1,82 +1,23 @@
-//! Camera geometry shared by every stage: element classes, van der Waals
-//! radii, the pinhole projection and the depth used for shading. The sketch,
-//! the scene JSON (and through it the Blender teacher) and zoom-to-fit all
-//! read these definitions, so geometry is defined exactly once.
+//! Camera geometry shared by every stage: the pinhole projection and the
+//! depth used for shading, plus (re-exported from `structure::elements`,
+//! where every element fact lives) element classes and van der Waals radii.
+//! The sketch, the scene JSON (and through it the Blender teacher) and
+//! zoom-to-fit all read these definitions, so geometry is defined exactly
+//! once.
 
 use glam::Vec3;
 use serde::Serialize;
+
+// Element classes and radii are element facts, defined with the other
+// element facts in `structure/elements.rs`; re-exported here for the
+// camera and drawing code.
+pub use crate::structure::{ElementClass, vdw_radius};
 
 /// Focal length in pixels of the original web app for a 1024 px image.
 pub const FOCAL_PX_AT_1024: f32 = 1418.5;
 /// The nearest any atom centre may be to the camera; closer molecules are
 /// pushed back along +z (the original's "closest allowed distance").
 pub const CLOSEST_Z: f32 = 15.0;
-
-/// Element classes of the sketch. Several rare elements share one class
-/// (and one mean radius), as in the original encoding.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
-pub enum ElementClass {
-    C,
-    N,
-    O,
-    H,
-    P,
-    S,
-    Se,
-    /// I, Br, K, Na
-    HeavyHalideAlkali,
-    /// Cl, F
-    LightHalide,
-    /// Fe, Mg, Zn, Ni, Mn, Au, Cu, Co, Ag
-    Metal,
-    /// Any other element: drawn with carbon's code, but with its own radius
-    /// where the table has one (see `vdw_radius`).
-    Other,
-}
-
-impl ElementClass {
-    /// Classify an upper-case element symbol ("C", "FE", ...).
-    pub fn of(symbol: &str) -> ElementClass {
-        match symbol {
-            "C" => Self::C,
-            "N" => Self::N,
-            "O" => Self::O,
-            "H" | "D" => Self::H,
-            "P" => Self::P,
-            "S" => Self::S,
-            "SE" => Self::Se,
-            "I" | "BR" | "K" | "NA" => Self::HeavyHalideAlkali,
-            "CL" | "F" => Self::LightHalide,
-            "FE" | "MG" | "ZN" | "NI" | "MN" | "AU" | "CU" | "CO" | "AG" => Self::Metal,
-            _ => Self::Other,
-        }
-    }
-}
-
-/// Van der Waals radius in Å used for drawing an atom of `symbol`
-/// (upper case). Merged classes use their group mean so that every atom of
-/// a class looks alike to the network; unlisted elements use carbon's 1.7.
-pub fn vdw_radius(symbol: &str) -> f32 {
-    match ElementClass::of(symbol) {
-        ElementClass::C => 1.7,
-        ElementClass::N => 1.55,
-        ElementClass::O => 1.52,
-        ElementClass::H => 1.2,
-        ElementClass::P => 1.8,
-        ElementClass::S => 1.8,
-        ElementClass::Se => 1.9,
-        ElementClass::HeavyHalideAlkali => 2.2125,
-        ElementClass::LightHalide => 1.61,
-        ElementClass::Metal => 1.7256,
-        ElementClass::Other => match symbol {
-            "B" | "AL" | "CA" | "MO" | "RH" | "BI" => 2.0,
-            "LI" => 1.82,
-            "AS" => 1.85,
-            "PB" => 2.02,
-            _ => 1.7,
-        },
-    }
-}
 
 /// Pinhole camera at the origin looking down +z, image y growing downward
 /// (no flip), principal point at the image centre.
@@ -130,18 +71,6 @@ pub fn depth(p: Vec3) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn merged_groups_use_group_means() {
-        let mean = |s: &[f32]| s.iter().sum::<f32>() / s.len() as f32;
-        assert!((vdw_radius("BR") - mean(&[1.98, 1.85, 2.75, 2.27])).abs() < 1e-4);
-        assert!((vdw_radius("F") - mean(&[1.75, 1.47])).abs() < 1e-4);
-        let metals = [2.0, 1.73, 1.39, 1.63, 2.0, 1.66, 1.4, 2.0, 1.72];
-        assert!((vdw_radius("ZN") - mean(&metals)).abs() < 1e-3);
-        assert_eq!(vdw_radius("CA"), 2.0);
-        assert_eq!(vdw_radius("XX"), 1.7);
-        assert_eq!(ElementClass::of("CA"), ElementClass::Other);
-    }
 
     #[test]
     fn projection_matches_original_formula() {
