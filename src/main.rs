@@ -28,6 +28,8 @@ enum Command {
     Render(RenderArgs),
     /// Draw only the sketch (the generator's input), its simple variant and the scene JSON.
     Sketch(SketchArgs),
+    /// Print what a structure file holds (format, frames, atoms, elements, what the filters dropped) as JSON.
+    Inspect(StructureArgs),
     /// Run every model's in-process reference check and print the differences.
     Verify(ModelArgs),
     /// List the installed models.
@@ -37,20 +39,11 @@ enum Command {
     Serve(Box<prot2prot::server::Config>),
 }
 
+/// A structure file and the filters applied while loading it.
 #[derive(Args)]
-struct InputArgs {
+struct StructureArgs {
     /// Structure file: PDB or mmCIF, plain or gzip (format detected from content).
     structure: PathBuf,
-    /// Viewport JSON, inline or @file, e.g. '{"dist":150,"rotation":[[1,0,0],[0,1,0],[0,0,1]]}'.
-    /// Also accepts "euler":{"x":..,"y":..,"z":..} (degrees), "pan":{"x":..,"y":..} (Å) and "fit":true.
-    #[arg(long, default_value = "{}")]
-    viewport: String,
-    /// Image size in pixels (square).
-    #[arg(long, default_value_t = 512)]
-    size: u32,
-    /// Frame (MODEL) to draw, from 0.
-    #[arg(long, default_value_t = 0)]
-    frame: usize,
     /// Keep water molecules (dropped by default).
     #[arg(long)]
     waters: bool,
@@ -63,6 +56,36 @@ struct InputArgs {
     /// Keep only these chains, comma-separated (e.g. A,B).
     #[arg(long, value_delimiter = ',')]
     chains: Option<Vec<String>>,
+}
+
+impl StructureArgs {
+    fn load(&self) -> Result<Structure, Failure> {
+        let filters = Filters {
+            waters: self.waters,
+            hydrogens: !self.no_hydrogens,
+            hetero: !self.no_hetero,
+            chains: self.chains.clone(),
+        };
+        Structure::from_path(&self.structure, &filters, &LoadLimits::default())
+            .map_err(|e| Failure::from(Error::from(e)))
+    }
+}
+
+/// A structure and the view of it to draw.
+#[derive(Args)]
+struct InputArgs {
+    #[command(flatten)]
+    structure: StructureArgs,
+    /// Viewport JSON, inline or @file, e.g. '{"dist":150,"rotation":[[1,0,0],[0,1,0],[0,0,1]]}'.
+    /// Also accepts "euler":{"x":..,"y":..,"z":..} (degrees), "pan":{"x":..,"y":..} (Å) and "fit":true.
+    #[arg(long, default_value = "{}")]
+    viewport: String,
+    /// Image size in pixels (square).
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Frame (MODEL) to draw, from 0.
+    #[arg(long, default_value_t = 0)]
+    frame: usize,
 }
 
 #[derive(Args)]
@@ -140,6 +163,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(a) => render(a),
         Command::Sketch(a) => sketch(a),
+        Command::Inspect(a) => inspect(a),
         Command::Verify(a) => verify(a),
         Command::Models(a) => list_models(a),
         #[cfg(feature = "server")]
@@ -166,14 +190,7 @@ fn load_input(a: &InputArgs) -> Result<(Structure, Viewport), Failure> {
         None => a.viewport.clone(),
     };
     let viewport = Viewport::parse(&vp_text).map_err(|e| Failure::from(Error::from(e)))?;
-    let filters = Filters {
-        waters: a.waters,
-        hydrogens: !a.no_hydrogens,
-        hetero: !a.no_hetero,
-        chains: a.chains.clone(),
-    };
-    let structure = Structure::from_path(&a.structure, &filters, &LoadLimits::default())
-        .map_err(|e| Failure::from(Error::from(e)))?;
+    let structure = a.structure.load()?;
     Ok((structure, viewport))
 }
 
@@ -274,6 +291,13 @@ fn sketch(a: SketchArgs) -> Result<(), Failure> {
         r.elements_guessed
     );
     println!("{}", s.scene.viewport.to_json());
+    Ok(())
+}
+
+fn inspect(a: StructureArgs) -> Result<(), Failure> {
+    let json = serde_json::to_string_pretty(&prot2prot::structure::inspect(&a.load()?))
+        .map_err(|e| Failure::Other(e.to_string()))?;
+    println!("{json}");
     Ok(())
 }
 

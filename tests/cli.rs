@@ -329,3 +329,30 @@ fn a_model_without_a_bf16_tolerance_is_served_in_f32() {
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("no bf16 tolerance"));
 }
+
+#[test]
+fn inspect_reports_what_the_loader_read() {
+    let rna = common::structure("train/1k5i_rna_solvated.pdb.gz");
+    let o = run(&["inspect", rna.to_str().unwrap(), "--waters"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["format"], "pdb");
+    // No element column in this CHARMM file: every element is inferred.
+    assert_eq!(j["elements_guessed"], j["atoms_read"]);
+    let f0 = &j["frame0"];
+    assert!(f0["elements"]["P"].as_u64().unwrap() > 0, "{j}");
+    assert_eq!(f0["hydrogens"], f0["elements"]["H"]);
+    let sum: u64 = f0["elements"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(sum, f0["atoms"].as_u64().unwrap());
+    // Filters apply as in render and sketch.
+    let o = run(&["inspect", rna.to_str().unwrap(), "--no-hydrogens"]);
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["frame0"]["hydrogens"], 0);
+    assert!(j["hydrogens_dropped"].as_u64().unwrap() > 0);
+    fails(&["inspect", "Cargo.toml"], 3, "not a PDB or mmCIF");
+}
