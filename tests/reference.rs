@@ -17,9 +17,9 @@ use prot2prot::sketch::SketchMode;
 use prot2prot::structure::{Filters, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
 
-#[test]
-fn rust_and_python_onnxruntime_agree_bit_for_bit() {
-    let dir = tempfile::tempdir().unwrap();
+/// A real 256² sketch of 5IY4 as the pipeline builds it: the tensor, and
+/// the tensor (.npy) and sketch (PNG) files for Python.
+fn sketch_5iy4(dir: &std::path::Path) -> (Array4<f32>, std::path::PathBuf, std::path::PathBuf) {
     let s = Structure::from_path(
         &common::structure("examples/5iy4.pdb"),
         &Filters::default(),
@@ -29,9 +29,16 @@ fn rust_and_python_onnxruntime_agree_bit_for_bit() {
     let v = Viewport::parse(r#"{"euler": {"x": 35, "y": -20, "z": 10}, "fit": true}"#).unwrap();
     let sk = pipeline::sketch(&s, 0, &v, 256, SketchMode::Precise, false).unwrap();
     let input = generator::to_tensor(&sk.sketch.full);
-    let (in_npy, sketch_png) = (dir.path().join("in.npy"), dir.path().join("sketch.png"));
+    let (in_npy, sketch_png) = (dir.join("in.npy"), dir.join("sketch.png"));
     ndarray_npy::write_npy(&in_npy, &input).unwrap();
     sk.sketch.full.save(&sketch_png).unwrap();
+    (input, in_npy, sketch_png)
+}
+
+#[test]
+fn rust_and_python_onnxruntime_agree_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (input, in_npy, sketch_png) = sketch_5iy4(dir.path());
 
     let models = common::test_models();
     let cpu = SessionOptions::default().cpu_f32();
@@ -130,18 +137,7 @@ fn compare(a: &Array4<f32>, b: &Array4<f32>) -> (usize, f32, f32) {
 fn the_openvino_bf16_path_matches_python_and_stays_near_f32() {
     // A shipped model (it records a bf16 tolerance) at a size it serves.
     let dir = tempfile::tempdir().unwrap();
-    let s = Structure::from_path(
-        &common::structure("examples/5iy4.pdb"),
-        &Filters::default(),
-        &LoadLimits::default(),
-    )
-    .unwrap();
-    let v = Viewport::parse(r#"{"euler": {"x": 35, "y": -20, "z": 10}, "fit": true}"#).unwrap();
-    let sk = pipeline::sketch(&s, 0, &v, 256, SketchMode::Precise, false).unwrap();
-    let input = generator::to_tensor(&sk.sketch.full);
-    let (in_npy, sketch_png) = (dir.path().join("in.npy"), dir.path().join("sketch.png"));
-    ndarray_npy::write_npy(&in_npy, &input).unwrap();
-    sk.sketch.full.save(&sketch_png).unwrap();
+    let (input, in_npy, sketch_png) = sketch_5iy4(dir.path());
 
     let models = common::root().join("models");
     let opts = SessionOptions {

@@ -114,6 +114,25 @@ async fn problem(r: reqwest::Response, status: u16) -> serde_json::Value {
     body
 }
 
+async fn metrics_text(c: &reqwest::Client, s: &Server) -> String {
+    c.get(s.url("/metrics"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap()
+}
+
+/// The value of the first metric line starting with `prefix`.
+fn metric(text: &str, prefix: &str) -> f64 {
+    text.lines()
+        .find(|l| l.starts_with(prefix))
+        .and_then(|l| l.rsplit(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{prefix} missing in metrics:\n{text}"))
+}
+
 fn png_size(bytes: &[u8]) -> (u32, u32) {
     image::load_from_memory(bytes)
         .unwrap()
@@ -276,21 +295,8 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
     assert!(spec.starts_with("openapi: 3.1.0"));
 
     // Metrics moved.
-    let m = c
-        .get(s.url("/metrics"))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    let value = |prefix: &str| -> f64 {
-        m.lines()
-            .find(|l| l.starts_with(prefix))
-            .and_then(|l| l.rsplit(' ').next())
-            .and_then(|v| v.parse().ok())
-            .unwrap_or_else(|| panic!("{prefix} missing in metrics:\n{m}"))
-    };
+    let m = metrics_text(&c, &s).await;
+    let value = |prefix: &str| metric(&m, prefix);
     assert!(value("prot2prot_http_requests_total{route=\"/v1/render\",status=\"200\"}") >= 7.0);
     assert_eq!(
         value("prot2prot_http_requests_total{route=\"/v1/render\",status=\"304\"}"),
@@ -331,21 +337,8 @@ async fn new_views_of_one_structure_parse_it_once() {
     // Other filters: another parse.
     let r = render(0.0, false).await.unwrap();
     assert_eq!(r.status(), 200, "{:?}", r.text().await);
-    let m = c
-        .get(s.url("/metrics"))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    let value = |prefix: &str| -> f64 {
-        m.lines()
-            .find(|l| l.starts_with(prefix))
-            .and_then(|l| l.rsplit(' ').next())
-            .and_then(|v| v.parse().ok())
-            .unwrap_or_else(|| panic!("{prefix} missing in metrics:\n{m}"))
-    };
+    let m = metrics_text(&c, &s).await;
+    let value = |prefix: &str| metric(&m, prefix);
     assert_eq!(
         value(r#"prot2prot_structure_cache_total{result="hit"}"#),
         2.0

@@ -66,8 +66,8 @@ mod tests {
 
     #[test]
     fn inspect_counts_frame_zero_and_the_report() {
-        let pdb = "\
-MODEL        1
+        // Two identical models: counts are of frame 0, frames counts both.
+        let model = "\
 ATOM      1  N   ALA A   1       1.000   2.000   3.000  1.00  0.00           N
 ATOM      2  CA  ALA A   1       2.000   2.000   3.000  1.00  0.00           C
 ATOM      3  C   ALA A   1       3.000   2.000   3.000  1.00  0.00           C
@@ -75,18 +75,8 @@ ATOM      4  H   ALA A   1       1.000   3.000   3.000  1.00  0.00           H
 ATOM      5  D2  ALA A   1       1.000   4.000   3.000  1.00  0.00           D
 HETATM    6 FE   HEM A   2       5.000   2.000   3.000  1.00  0.00          FE
 HETATM    7  O   HOH A   3       8.000   2.000   3.000
-ENDMDL
-MODEL        2
-ATOM      1  N   ALA A   1       1.000   2.000   3.000  1.00  0.00           N
-ATOM      2  CA  ALA A   1       2.000   2.000   3.000  1.00  0.00           C
-ATOM      3  C   ALA A   1       3.000   2.000   3.000  1.00  0.00           C
-ATOM      4  H   ALA A   1       1.000   3.000   3.000  1.00  0.00           H
-ATOM      5  D2  ALA A   1       1.000   4.000   3.000  1.00  0.00           D
-HETATM    6 FE   HEM A   2       5.000   2.000   3.000  1.00  0.00          FE
-HETATM    7  O   HOH A   3       8.000   2.000   3.000
-ENDMDL
-END
 ";
+        let pdb = format!("MODEL        1\n{model}ENDMDL\nMODEL        2\n{model}ENDMDL\nEND\n");
         let s = Structure::from_bytes(
             pdb.as_bytes(),
             "mini.pdb",
