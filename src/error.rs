@@ -78,7 +78,8 @@ pub enum ViewportError {
 #[derive(Debug, Error)]
 pub enum ModelError {
     #[error(
-        "ONNX Runtime library not found (looked in: {searched}); run `make setup` or set ORT_DYLIB_PATH to libonnxruntime.so.1.31.1"
+        "ONNX Runtime library not found (looked in: {searched}); run `make setup` or set ORT_DYLIB_PATH to {lib}",
+        lib = crate::generator::ORT_LIB_NAME
     )]
     RuntimeNotFound { searched: String },
     #[error("ONNX Runtime: {0}")]

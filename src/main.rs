@@ -81,7 +81,7 @@ struct InputArgs {
     #[arg(long, default_value = "{}")]
     viewport: String,
     /// Image size in pixels (square).
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = pipeline::DEFAULT_SIZE)]
     size: u32,
     /// Frame (MODEL) to draw, from 0.
     #[arg(long, default_value_t = 0)]
@@ -98,7 +98,7 @@ struct RenderArgs {
     #[arg(long, short)]
     out: PathBuf,
     /// Style id (see `prot2prot models`).
-    #[arg(long, default_value = "simple_surf")]
+    #[arg(long, default_value = pipeline::DEFAULT_STYLE)]
     style: String,
     /// Tint colour, hex (#33aa55 or 33aa55); enables colorization.
     #[arg(long)]
@@ -128,14 +128,8 @@ struct SketchArgs {
     #[arg(long)]
     scene_out: Option<PathBuf>,
     /// Sketch encoding: precise (this project's models) or compat (the original's quirks).
-    #[arg(long, value_enum, default_value = "precise")]
-    mode: Mode,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum Mode {
-    Precise,
-    Compat,
+    #[arg(long, value_enum, default_value_t = SketchMode::default())]
+    mode: SketchMode,
 }
 
 /// Failures, with the exit code each maps to.
@@ -255,10 +249,7 @@ fn render(a: RenderArgs) -> Result<(), Failure> {
 
 fn sketch(a: SketchArgs) -> Result<(), Failure> {
     let (structure, viewport) = load_input(&a.input)?;
-    let mode = match a.mode {
-        Mode::Precise => SketchMode::Precise,
-        Mode::Compat => SketchMode::Compat,
-    };
+    let mode = a.mode;
     let s = pipeline::sketch(
         &structure,
         a.input.frame,

@@ -18,6 +18,9 @@ use crate::viewport::Viewport;
 
 /// Sketch sizes accepted when no model constrains the size.
 pub const SKETCH_SIZES: std::ops::RangeInclusive<u32> = 16..=4096;
+/// What a request that names no size or style gets (CLI and service).
+pub const DEFAULT_SIZE: u32 = 512;
+pub const DEFAULT_STYLE: &str = "simple_surf";
 
 /// Seconds spent per stage.
 #[derive(Clone, Copy, Debug, Default, Serialize)]

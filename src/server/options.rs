@@ -8,8 +8,7 @@ use crate::colorize::Colorize;
 use crate::structure::Filters;
 use crate::viewport::Viewport;
 
-pub const DEFAULT_SIZE: u32 = 512;
-pub const DEFAULT_STYLE: &str = "simple_surf";
+pub use crate::pipeline::{DEFAULT_SIZE, DEFAULT_STYLE};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -119,9 +118,10 @@ impl RenderOptions {
         }
         .map_err(|e| Problem::invalid_options(e.to_string()))?;
         let size = self.size.unwrap_or(DEFAULT_SIZE);
-        if !(16..=max_size).contains(&size) {
+        let smallest = *crate::pipeline::SKETCH_SIZES.start();
+        if !(smallest..=max_size).contains(&size) {
             return Err(Problem::invalid_options(format!(
-                "size must be between 16 and {max_size} pixels, got {size}"
+                "size must be between {smallest} and {max_size} pixels, got {size}"
             )));
         }
         if self.color.is_none() && (self.color_strength.is_some() || self.color_blend.is_some()) {

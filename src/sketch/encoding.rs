@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::ElementClass;
 
 /// How atoms are drawn; see the module doc of `sketch` for the two modes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum SketchMode {
     #[default]
