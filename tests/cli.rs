@@ -356,3 +356,50 @@ fn inspect_reports_what_the_loader_read() {
     assert!(j["hydrogens_dropped"].as_u64().unwrap() > 0);
     fails(&["inspect", "Cargo.toml"], 3, "not a PDB or mmCIF");
 }
+
+#[test]
+fn a_model_no_backend_can_compile_is_refused_with_each_reason() {
+    // A graph with an operator no execution provider implements, listed
+    // beside the good test model: every backend of the plan is tried and
+    // named in the refusal; the good model still passes.
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&common::test_models(), dir.path());
+    let bad = dir.path().join("bad.onnx");
+    let script = "import onnx, sys\n\
+        from onnx import helper as h, TensorProto as T\n\
+        x = h.make_tensor_value_info('sketch', T.FLOAT, [1, 3, None, None])\n\
+        y = h.make_tensor_value_info('render', T.FLOAT, [1, 3, None, None])\n\
+        g = h.make_graph([h.make_node('NoSuchOp', ['sketch'], ['render'], domain='org.example')], 'bad', [x], [y])\n\
+        m = h.make_model(g, opset_imports=[h.make_opsetid('', 17), h.make_opsetid('org.example', 1)])\n\
+        onnx.save(m, sys.argv[1])\n";
+    let o = std::process::Command::new(common::python())
+        .args(["-c", script])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sha = prot2prot::models::sha256_file(&bad).unwrap();
+    let path = dir.path().join("manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut entry = m["models"][0].clone();
+    entry["id"] = "bad".into();
+    entry["style"] = "bad".into();
+    entry["file"] = "bad.onnx".into();
+    entry["sha256"] = sha.into();
+    m["models"].as_array_mut().unwrap().push(entry);
+    std::fs::write(&path, m.to_string()).unwrap();
+
+    let o = run(&["verify", "--models", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("PASS test-unet"), "{out}");
+    let fail = out
+        .lines()
+        .find(|l| l.starts_with("FAIL bad"))
+        .unwrap_or_else(|| panic!("{out}"));
+    for backend in ["openvino-bf16", "openvino-f32", "cpu-f32"] {
+        assert!(fail.contains(backend), "{backend} not named: {fail}");
+    }
+    assert!(fail.contains("NoSuchOp"), "{fail}");
+}
