@@ -4,7 +4,8 @@
 //! Stages, one module each: [`structure`] (PDB/mmCIF input) → [`viewport`]
 //! and [`scene`] (camera; geometry in [`geometry`]) → [`sketch`] →
 //! [`generator`] (ONNX Runtime; models in [`models`]) → [`colorize`] →
-//! [`encode`]. [`pipeline`] strings them together for every caller. The HTTP
+//! [`encode`]. [`pipeline`] strings them together for every caller;
+//! [`animation`] plans frames and renders each through it. The HTTP
 //! service (`server`) is the default feature `server`; without it nothing
 //! here depends on an HTTP stack.
 
@@ -12,6 +13,7 @@
 // in the pixel code.
 #![allow(clippy::needless_range_loop)]
 
+pub mod animation;
 pub mod colorize;
 pub mod encode;
 pub mod error;

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
+use prot2prot::animation;
 use prot2prot::colorize::Colorize;
 use prot2prot::encode;
 use prot2prot::error::Error;
@@ -26,6 +27,8 @@ struct Cli {
 enum Command {
     /// Render a structure with a trained generator and write a PNG.
     Render(RenderArgs),
+    /// Render an animation (still, rock, turntable, zoom) as APNG, GIF or a zip of PNG frames.
+    Animate(Box<AnimateArgs>),
     /// Draw only the sketch (the generator's input), its simple variant and the scene JSON.
     Sketch(SketchArgs),
     /// Print what a structure file holds (format, frames, atoms, elements, what the filters dropped) as JSON.
@@ -76,6 +79,16 @@ impl StructureArgs {
 struct InputArgs {
     #[command(flatten)]
     structure: StructureArgs,
+    #[command(flatten)]
+    view: ViewArgs,
+    /// Frame (MODEL) to draw, from 0.
+    #[arg(long, default_value_t = 0)]
+    frame: usize,
+}
+
+/// Where the camera is and how large the image.
+#[derive(Args)]
+struct ViewArgs {
     /// Viewport JSON, inline or @file, e.g. '{"dist":150,"rotation":[[1,0,0],[0,1,0],[0,0,1]]}'.
     /// Also accepts "euler":{"x":..,"y":..,"z":..} (degrees), "pan":{"x":..,"y":..} (Å) and "fit":true.
     #[arg(long, default_value = "{}")]
@@ -83,9 +96,17 @@ struct InputArgs {
     /// Image size in pixels (square).
     #[arg(long, default_value_t = pipeline::DEFAULT_SIZE)]
     size: u32,
-    /// Frame (MODEL) to draw, from 0.
-    #[arg(long, default_value_t = 0)]
-    frame: usize,
+}
+
+impl ViewArgs {
+    fn viewport(&self) -> Result<Viewport, Failure> {
+        let text = match self.viewport.strip_prefix('@') {
+            Some(path) => std::fs::read_to_string(path)
+                .map_err(|e| Failure::Input(format!("viewport file {path}: {e}")))?,
+            None => self.viewport.clone(),
+        };
+        Viewport::parse(&text).map_err(|e| Failure::from(Error::from(e)))
+    }
 }
 
 #[derive(Args)]
@@ -94,9 +115,19 @@ struct RenderArgs {
     input: InputArgs,
     #[command(flatten)]
     model: ModelArgs,
+    #[command(flatten)]
+    look: LookArgs,
     /// Output PNG.
     #[arg(long, short)]
     out: PathBuf,
+    /// Also write the sketch that was fed to the generator.
+    #[arg(long)]
+    sketch_out: Option<PathBuf>,
+}
+
+/// Style and tint of a render.
+#[derive(Args)]
+struct LookArgs {
     /// Style id (see `prot2prot models`).
     #[arg(long, default_value = pipeline::DEFAULT_STYLE)]
     style: String,
@@ -109,9 +140,56 @@ struct RenderArgs {
     /// Colorization blend (blur radius at 1024 px).
     #[arg(long, requires = "color")]
     color_blend: Option<f32>,
-    /// Also write the sketch that was fed to the generator.
-    #[arg(long)]
-    sketch_out: Option<PathBuf>,
+}
+
+impl LookArgs {
+    fn colorize(&self) -> Result<Option<Colorize>, Failure> {
+        Ok(self
+            .color
+            .as_deref()
+            .map(|c| Colorize::new(c, self.color_strength, self.color_blend))
+            .transpose()?)
+    }
+}
+
+#[derive(Args)]
+struct AnimateArgs {
+    #[command(flatten)]
+    structure: StructureArgs,
+    /// The start view.
+    #[command(flatten)]
+    view: ViewArgs,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    look: LookArgs,
+    /// still (the file's own models), rock, turntable or zoom.
+    #[arg(long, value_enum, default_value_t = animation::Kind::default())]
+    kind: animation::Kind,
+    /// Frames in the result (a still of a single-model file has one).
+    #[arg(long, default_value_t = animation::DEFAULT_FRAMES)]
+    frames: usize,
+    /// Rock: degrees either side of the start view.
+    #[arg(long, default_value_t = animation::DEFAULT_MAGNITUDE)]
+    magnitude: f32,
+    /// Turntable: the view axis to turn about.
+    #[arg(long, value_enum, default_value_t = animation::Axis::default())]
+    axis: animation::Axis,
+    /// Zoom: start distance (Å).
+    #[arg(long, default_value_t = animation::DEFAULT_ZOOM.0)]
+    from: f32,
+    /// Zoom: end distance (Å).
+    #[arg(long, default_value_t = animation::DEFAULT_ZOOM.1)]
+    to: f32,
+    /// apng, gif or zip (of PNG frames); default from the --out extension.
+    #[arg(long, value_enum)]
+    format: Option<animation::encode::Format>,
+    /// Frames per second.
+    #[arg(long, default_value_t = animation::encode::DEFAULT_FPS)]
+    fps: u32,
+    /// Output file.
+    #[arg(long, short)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -156,6 +234,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => render(a),
+        Command::Animate(a) => animate(*a),
         Command::Sketch(a) => sketch(a),
         Command::Inspect(a) => inspect(a),
         Command::Verify(a) => verify(a),
@@ -178,14 +257,8 @@ fn main() -> ExitCode {
 }
 
 fn load_input(a: &InputArgs) -> Result<(Structure, Viewport), Failure> {
-    let vp_text = match a.viewport.strip_prefix('@') {
-        Some(path) => std::fs::read_to_string(path)
-            .map_err(|e| Failure::Input(format!("viewport file {path}: {e}")))?,
-        None => a.viewport.clone(),
-    };
-    let viewport = Viewport::parse(&vp_text).map_err(|e| Failure::from(Error::from(e)))?;
-    let structure = a.structure.load()?;
-    Ok((structure, viewport))
+    let viewport = a.view.viewport()?;
+    Ok((a.structure.load()?, viewport))
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
@@ -207,19 +280,15 @@ fn load_registry(a: &ModelArgs) -> Result<Registry, Failure> {
 fn render(a: RenderArgs) -> Result<(), Failure> {
     let t0 = Instant::now();
     let (structure, viewport) = load_input(&a.input)?;
-    let colorize = a
-        .color
-        .as_deref()
-        .map(|c| Colorize::new(c, a.color_strength, a.color_blend))
-        .transpose()?;
+    let colorize = a.look.colorize()?;
     let t_load = t0.elapsed();
     let registry = load_registry(&a.model)?;
     for r in &registry.refused {
         eprintln!("prot2prot: warning: model {} refused: {}", r.id, r.error);
     }
     let req = RenderRequest {
-        style: &a.style,
-        size: a.input.size,
+        style: &a.look.style,
+        size: a.input.view.size,
         viewport,
         frame: a.input.frame,
         colorize,
@@ -233,8 +302,8 @@ fn render(a: RenderArgs) -> Result<(), Failure> {
     eprintln!(
         "wrote {} ({}², style {}, model {}): {} atoms drawn, {} off canvas; load {:.0} ms, sketch {:.1} ms, inference {:.0} ms, colorize {:.1} ms",
         a.out.display(),
-        a.input.size,
-        a.style,
+        a.input.view.size,
+        a.look.style,
         out.model_id,
         scene.atoms.len(),
         scene.atoms_off_canvas,
@@ -247,6 +316,69 @@ fn render(a: RenderArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn animate(a: AnimateArgs) -> Result<(), Failure> {
+    use animation::encode::Format;
+    let format = match a.format {
+        Some(f) => f,
+        None => match a.out.extension().and_then(|e| e.to_str()) {
+            Some("gif") => Format::Gif,
+            Some("png" | "apng") => Format::Apng,
+            Some("zip") => Format::Zip,
+            _ => {
+                return Err(Failure::Input(format!(
+                    "{}: say --format apng|gif|zip, or end the file name in .png, .gif or .zip",
+                    a.out.display()
+                )));
+            }
+        },
+    };
+    let spec = animation::AnimationSpec {
+        kind: a.kind,
+        frames: a.frames,
+        magnitude: a.magnitude,
+        axis: a.axis,
+        from: a.from,
+        to: a.to,
+    };
+    let start = a.view.viewport()?;
+    let structure = a.structure.load()?;
+    let plan = spec.plan(&structure, &start)?;
+    let registry = load_registry(&a.model)?;
+    let req = RenderRequest {
+        style: &a.look.style,
+        size: a.view.size,
+        viewport: start,
+        frame: 0,
+        colorize: a.look.colorize()?,
+    };
+    let t = Instant::now();
+    // A progress bar on a terminal; nothing when stderr is not one.
+    let bar = indicatif::ProgressBar::new(plan.len() as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} frames, {per_sec}, ETA {eta}",
+        )
+        .map_err(|e| Failure::Other(e.to_string()))?,
+    );
+    let frames = animation::render(&structure, &registry, &plan, &req, |done, _| {
+        bar.set_position(done as u64)
+    })?;
+    bar.finish_and_clear();
+    let images: Vec<_> = frames.into_iter().map(|f| f.image).collect();
+    let bytes = animation::encode::encode(&images, format, a.fps)?;
+    write(&a.out, &bytes)?;
+    eprintln!(
+        "wrote {} ({} frames, {}², {:?}, {} fps, {:.0} KiB) in {:.1} s",
+        a.out.display(),
+        images.len(),
+        a.view.size,
+        format,
+        a.fps,
+        bytes.len() as f64 / 1024.0,
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
 fn sketch(a: SketchArgs) -> Result<(), Failure> {
     let (structure, viewport) = load_input(&a.input)?;
     let mode = a.mode;
@@ -254,7 +386,7 @@ fn sketch(a: SketchArgs) -> Result<(), Failure> {
         &structure,
         a.input.frame,
         &viewport,
-        a.input.size,
+        a.input.view.size,
         mode,
         a.simple_out.is_some(),
     )?;

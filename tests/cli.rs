@@ -403,3 +403,119 @@ fn a_model_no_backend_can_compile_is_refused_with_each_reason() {
     }
     assert!(fail.contains("NoSuchOp"), "{fail}");
 }
+
+#[test]
+fn animate_writes_each_format_with_the_planned_frames() {
+    let models = common::test_models();
+    let m = models.to_str().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let example = common::structure("examples/5iy4.pdb");
+    let nmr = common::structure("frames/2juy_nmr_24models.pdb");
+    let animate = |input: &std::path::Path, extra: &[&str], out: &str| {
+        let out = dir.path().join(out);
+        let mut args = vec![
+            "animate",
+            input.to_str().unwrap(),
+            "--models",
+            m,
+            "--style",
+            "test",
+            "--size",
+            "64",
+        ];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let o = run(&args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        std::fs::read(out).unwrap()
+    };
+    // Turntable as GIF: 4 frames.
+    let gif = animate(
+        &example,
+        &[
+            "--kind",
+            "turntable",
+            "--frames",
+            "4",
+            "--viewport",
+            r#"{"fit":true}"#,
+        ],
+        "t.gif",
+    );
+    let mut dec = gif::DecodeOptions::new()
+        .read_info(std::io::Cursor::new(gif))
+        .unwrap();
+    let mut n = 0;
+    while dec.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    assert_eq!(n, 4);
+    // The NMR ensemble's own models as APNG: strided to 6 frames, and they differ.
+    let apng = animate(
+        &nmr,
+        &[
+            "--kind",
+            "still",
+            "--frames",
+            "6",
+            "--viewport",
+            r#"{"fit":true}"#,
+        ],
+        "s.png",
+    );
+    let mut dec = png::Decoder::new(std::io::Cursor::new(&apng))
+        .read_info()
+        .unwrap();
+    assert_eq!(dec.info().animation_control.unwrap().num_frames, 6);
+    let mut a = vec![0; dec.output_buffer_size().unwrap()];
+    let mut b = a.clone();
+    dec.next_frame(&mut a).unwrap();
+    dec.next_frame(&mut b).unwrap();
+    assert_ne!(a, b, "models 0 and 5 of the ensemble render differently");
+    // Zoom as a zip of PNGs.
+    let zip = animate(
+        &example,
+        &[
+            "--kind", "zoom", "--frames", "3", "--from", "200", "--to", "80",
+        ],
+        "z.zip",
+    );
+    assert_eq!(
+        zip::ZipArchive::new(std::io::Cursor::new(zip))
+            .unwrap()
+            .len(),
+        3
+    );
+    // An unknown container is refused before any work, naming the choices.
+    let ex = example.to_str().unwrap();
+    fails(
+        &[
+            "animate",
+            ex,
+            "--models",
+            m,
+            "--style",
+            "test",
+            "--out",
+            "/tmp/never.mp4",
+        ],
+        3,
+        "--format apng|gif|zip",
+    );
+    fails(
+        &[
+            "animate",
+            ex,
+            "--models",
+            m,
+            "--style",
+            "test",
+            "--frames",
+            "0",
+            "--out",
+            "/tmp/never.gif",
+        ],
+        3,
+        "frames",
+    );
+}
