@@ -140,50 +140,75 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
         .dimensions()
 }
 
-#[tokio::test]
-async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
+/// examples/5iy4.pdb (6099 atoms) as text.
+fn example_pdb() -> String {
+    std::fs::read_to_string(common::structure("examples/5iy4.pdb")).unwrap()
+}
+
+/// A server with its own local [`mirror`] as PDB mirror and a fresh fetch
+/// cache. In `extra`, `{mirror}` stands for the mirror's base URL.
+struct Mirrored {
+    server: Server,
+    cache: tempfile::TempDir,
+    hits: Arc<AtomicUsize>,
+}
+
+async fn mirrored_server(extra: &[&str]) -> Mirrored {
     let (mirror, hits) = mirror().await;
     let cache = tempfile::tempdir().unwrap();
-    let template = format!("{mirror}/ok/train/{{id_lower}}.cif.gz");
-    // AlphaFold IDs through their own template (the local mirror serves a
-    // stand-in file for any ID).
-    let af_template = format!("{mirror}/ok/train/1bd2.cif.gz?entry={{id}}");
-    let s = Server::start(&[
-        "--pdb-mirror",
-        &template,
-        "--alphafold-mirror",
-        &af_template,
-        "--fetch-cache",
-        cache.path().to_str().unwrap(),
-    ])
-    .await;
-    let c = reqwest::Client::new();
-    let r = c
-        .get(s.url("/v1/render?pdb_id=af-p69905-f1&output=sketch&size=128"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 200);
-    assert!(cache.path().join("AF-P69905-F1.cif.gz").is_file());
-    hits.store(0, Ordering::SeqCst);
+    let mut args = vec![
+        "--pdb-mirror".to_string(),
+        format!("{mirror}/ok/train/{{id_lower}}.cif.gz"),
+        "--fetch-cache".to_string(),
+        cache.path().to_str().unwrap().to_string(),
+    ];
+    args.extend(extra.iter().map(|a| a.replace("{mirror}", &mirror)));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let server = Server::start(&args).await;
+    Mirrored {
+        server,
+        cache,
+        hits,
+    }
+}
 
-    // Multipart upload with options.
-    let pdb = std::fs::read(common::structure("examples/5iy4.pdb")).unwrap();
+/// 1BD2 by ID through the mirror, test style, 256 px, fitted.
+const ID_GET: &str = "/v1/render?pdb_id=1BD2&style=test&size=256&viewport=%7B%22fit%22%3Atrue%7D";
+
+/// A multipart upload of examples/5iy4.pdb with options: test style, 256 px,
+/// a fitted viewport and a color.
+async fn upload_with_options(c: &reqwest::Client, s: &Server) -> reqwest::Response {
     let form = reqwest::multipart::Form::new()
         .part(
             "structure",
-            reqwest::multipart::Part::bytes(pdb.clone()).file_name("5iy4.pdb"),
+            reqwest::multipart::Part::bytes(example_pdb().into_bytes()).file_name("5iy4.pdb"),
         )
         .text(
             "options",
             r##"{"style": "test", "size": 256, "viewport": {"fit": true}, "color": "#33aa55"}"##,
         );
-    let r = c
-        .post(s.url("/v1/render"))
+    c.post(s.url("/v1/render"))
         .multipart(form)
         .send()
         .await
-        .unwrap();
+        .unwrap()
+}
+
+/// examples/5iy4.pdb as inline text in a JSON body, asking for a 200 px sketch.
+async fn inline_sketch(c: &reqwest::Client, s: &Server) -> reqwest::Response {
+    let body = serde_json::json!({"structure": example_pdb(), "output": "sketch", "size": 200});
+    c.post(s.url("/v1/render"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap()
+}
+
+#[tokio::test]
+async fn multipart_upload_with_options_renders_a_png_with_render_headers() {
+    let s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
+    let r = upload_with_options(&c, &s).await;
     assert_eq!(r.status(), 200);
     let h = r.headers().clone();
     assert_eq!(h["content-type"], "image/png");
@@ -204,32 +229,59 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
     );
     assert!(h["etag"].to_str().unwrap().starts_with('"'));
     assert_eq!(png_size(&r.bytes().await.unwrap()), (256, 256));
+}
 
-    // Inline text in JSON; sketch output needs no model.
-    let body = serde_json::json!({"structure": String::from_utf8_lossy(&pdb), "output": "sketch", "size": 200});
-    let r = c
-        .post(s.url("/v1/render"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
+#[tokio::test]
+async fn inline_json_structure_renders_a_sketch_without_a_model() {
+    let s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
+    let r = inline_sketch(&c, &s).await;
     assert_eq!(r.status(), 200);
     assert_eq!(r.headers()["x-model-id"], "sketch");
     assert_eq!(png_size(&r.bytes().await.unwrap()), (200, 200));
+}
 
-    // By ID through the mirror: four concurrent requests, one download.
-    let get = s.url("/v1/render?pdb_id=1BD2&style=test&size=256&viewport=%7B%22fit%22%3Atrue%7D");
+#[tokio::test]
+async fn ids_are_fetched_once_through_their_mirror_into_the_disk_cache() {
+    // AlphaFold IDs through their own template (the local mirror serves a
+    // stand-in file for any ID).
+    let m = mirrored_server(&[
+        "--alphafold-mirror",
+        "{mirror}/ok/train/1bd2.cif.gz?entry={id}",
+    ])
+    .await;
+    let (s, c) = (&m.server, reqwest::Client::new());
+    // PDB IDs: four concurrent requests, one download.
+    let get = s.url(ID_GET);
     let reqs = (0..4).map(|_| c.get(&get).send());
     let rs = futures_util::future::join_all(reqs).await;
     for r in rs {
         assert_eq!(r.unwrap().status(), 200);
     }
     assert_eq!(
-        hits.load(Ordering::SeqCst),
+        m.hits.load(Ordering::SeqCst),
         1,
         "one download for concurrent requests"
     );
-    assert!(cache.path().join("1BD2.cif.gz").is_file(), "cached on disk");
+    assert!(
+        m.cache.path().join("1BD2.cif.gz").is_file(),
+        "cached on disk"
+    );
+    let r = c
+        .get(s.url("/v1/render?pdb_id=af-p69905-f1&output=sketch&size=128"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(m.cache.path().join("AF-P69905-F1.cif.gz").is_file());
+}
+
+#[tokio::test]
+async fn a_repeat_is_a_png_cache_hit_with_the_same_etag_and_if_none_match_gives_304() {
+    let m = mirrored_server(&[]).await;
+    let (s, c) = (&m.server, reqwest::Client::new());
+    let get = s.url(ID_GET);
+    assert_eq!(c.get(&get).send().await.unwrap().status(), 200);
     let r = c.get(&get).send().await.unwrap();
     assert_eq!(r.headers()["x-cache"], "hit");
     let etag = r.headers()["etag"].clone();
@@ -249,8 +301,12 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
         .await
         .unwrap();
     assert_eq!(r.headers()["etag"], etag);
+}
 
-    // Styles, readiness, OpenAPI.
+#[tokio::test]
+async fn styles_readyz_and_metrics_report_openvino_f32_for_the_test_model() {
+    let s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
     let st: serde_json::Value = serde_json::from_slice(
         &c.get(s.url("/v1/styles"))
             .send()
@@ -284,18 +340,38 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
             .contains("no bf16 tolerance"),
         "{ready}"
     );
-    let spec = c
-        .get(s.url("/openapi.yaml"))
+    let m = metrics_text(&c, &s).await;
+    assert!(
+        m.contains(
+            r#"prot2prot_model_backend_info{ep="openvino",model="test-unet",precision="f32"} 1"#
+        ),
+        "{m}"
+    );
+}
+
+#[tokio::test]
+async fn metrics_count_renders_304s_cache_hits_stages_and_fetches() {
+    let m = mirrored_server(&[]).await;
+    let (s, c) = (&m.server, reqwest::Client::new());
+    // Seven 200s: a colorized upload, a sketch, 1BD2 fetched from the mirror
+    // and rendered, four repeats of it from the PNG cache; then one 304.
+    assert_eq!(upload_with_options(&c, s).await.status(), 200);
+    assert_eq!(inline_sketch(&c, s).await.status(), 200);
+    let mut etag = None;
+    for _ in 0..5 {
+        let r = c.get(s.url(ID_GET)).send().await.unwrap();
+        assert_eq!(r.status(), 200);
+        etag = Some(r.headers()["etag"].clone());
+    }
+    let r = c
+        .get(s.url(ID_GET))
+        .header("if-none-match", etag.unwrap())
         .send()
         .await
-        .unwrap()
-        .text()
-        .await
         .unwrap();
-    assert!(spec.starts_with("openapi: 3.1.0"));
+    assert_eq!(r.status(), 304);
 
-    // Metrics moved.
-    let m = metrics_text(&c, &s).await;
+    let m = metrics_text(&c, s).await;
     let value = |prefix: &str| metric(&m, prefix);
     assert!(value("prot2prot_http_requests_total{route=\"/v1/render\",status=\"200\"}") >= 7.0);
     assert_eq!(
@@ -307,19 +383,13 @@ async fn renders_from_upload_json_id_and_get_with_etags_and_metrics() {
     assert!(value("prot2prot_render_stage_duration_seconds_count{stage=\"colorize\"}") >= 1.0);
     assert!(value("prot2prot_structure_fetches_total{result=\"mirror\"}") >= 1.0);
     assert!(m.contains("prot2prot_render_queue_depth"));
-    assert!(
-        m.contains(
-            r#"prot2prot_model_backend_info{ep="openvino",model="test-unet",precision="f32"} 1"#
-        ),
-        "{m}"
-    );
 }
 
 #[tokio::test]
 async fn new_views_of_one_structure_parse_it_once() {
     let s = Server::start(&[]).await;
     let c = reqwest::Client::new();
-    let text = std::fs::read_to_string(common::structure("examples/5iy4.pdb")).unwrap();
+    let text = example_pdb();
     let render = |x: f32, hydrogens: bool| {
         let body = serde_json::json!({"structure": text, "style": "test", "size": 256,
             "viewport": {"euler": {"x": x}, "fit": true}, "hydrogens": hydrogens});
@@ -354,20 +424,9 @@ async fn new_views_of_one_structure_parse_it_once() {
 }
 
 #[tokio::test]
-async fn every_error_status_is_problem_json() {
-    let (mirror, _) = mirror().await;
-    let cache = tempfile::tempdir().unwrap();
-    let ok = format!("{mirror}/ok/train/{{id_lower}}.cif.gz");
-    let s = Server::start(&[
-        "--pdb-mirror",
-        &ok,
-        "--fetch-cache",
-        cache.path().to_str().unwrap(),
-        "--max-body-bytes",
-        "200000",
-    ])
-    .await;
-    let c = reqwest::Client::new();
+async fn malformed_requests_are_problem_json_400_404_415() {
+    let m = mirrored_server(&[]).await;
+    let (s, c) = (&m.server, reqwest::Client::new());
     let post = |v: serde_json::Value| c.post(s.url("/v1/render")).json(&v).send();
 
     // 400: unreadable structure, malformed JSON, missing source.
@@ -402,29 +461,6 @@ async fn every_error_status_is_problem_json() {
     .await;
     assert!(b["detail"].as_str().unwrap().contains("9ZZZ"));
     problem(c.get(s.url("/v2/nothing")).send().await.unwrap(), 404).await;
-    // 413: body over the limit. Declared by Content-Length, it is refused before
-    // the body is read; a client still uploading would see a closed socket, so
-    // this request sends only the head (raw TCP) and reads the answer.
-    {
-        use tokio::io::{AsyncReadExt, AsyncWriteExt};
-        let addr = s
-            .url("")
-            .trim_start_matches("http://")
-            .trim_end_matches('/')
-            .to_string();
-        let mut tcp = tokio::net::TcpStream::connect(&addr).await.unwrap();
-        let head = format!(
-            "POST /v1/render HTTP/1.1\r\nhost: {addr}\r\ncontent-type: application/json\r\n\
-             content-length: 5000000\r\nconnection: close\r\n\r\n"
-        );
-        tcp.write_all(head.as_bytes()).await.unwrap();
-        let mut raw = Vec::new();
-        tcp.read_to_end(&mut raw).await.unwrap();
-        let text = String::from_utf8_lossy(&raw);
-        assert!(text.starts_with("HTTP/1.1 413"), "{text}");
-        assert!(text.contains("application/problem+json"), "{text}");
-        assert!(text.contains("the limit is 200000 bytes"), "{text}");
-    }
     // 415: wrong media type.
     let r = c
         .post(s.url("/v1/render"))
@@ -434,6 +470,38 @@ async fn every_error_status_is_problem_json() {
         .await
         .unwrap();
     problem(r, 415).await;
+}
+
+#[tokio::test]
+async fn a_body_over_the_limit_is_413_problem_json_before_it_is_read() {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let s = Server::start(&["--max-body-bytes", "200000"]).await;
+    // Declared by Content-Length, the body is refused before it is read; a
+    // client still uploading would see a closed socket, so this request sends
+    // only the head (raw TCP) and reads the answer.
+    let addr = s
+        .url("")
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .to_string();
+    let mut tcp = tokio::net::TcpStream::connect(&addr).await.unwrap();
+    let head = format!(
+        "POST /v1/render HTTP/1.1\r\nhost: {addr}\r\ncontent-type: application/json\r\n\
+         content-length: 5000000\r\nconnection: close\r\n\r\n"
+    );
+    tcp.write_all(head.as_bytes()).await.unwrap();
+    let mut raw = Vec::new();
+    tcp.read_to_end(&mut raw).await.unwrap();
+    let text = String::from_utf8_lossy(&raw);
+    assert!(text.starts_with("HTTP/1.1 413"), "{text}");
+    assert!(text.contains("application/problem+json"), "{text}");
+    assert!(text.contains("the limit is 200000 bytes"), "{text}");
+}
+
+#[tokio::test]
+async fn invalid_options_and_ids_are_422_invalid_options() {
+    let m = mirrored_server(&[]).await;
+    let (s, c) = (&m.server, reqwest::Client::new());
     // 422: invalid options of every kind, and IDs that are not IDs.
     for q in [
         "pdb_id=../../etc/passwd",
@@ -457,7 +525,12 @@ async fn every_error_status_is_problem_json() {
         .await;
         assert_eq!(b["type"], "/problems/invalid-options", "{q}: {b}");
     }
-    // 502: a mirror that is down, slow, or returns garbage.
+}
+
+#[tokio::test]
+async fn a_down_slow_or_garbage_mirror_is_502_with_retry_after_and_not_cached() {
+    let (mirror, _) = mirror().await;
+    let c = reqwest::Client::new();
     for (template, extra) in [
         ("http://127.0.0.1:9/{id}.cif.gz".to_string(), None),
         (
@@ -522,8 +595,7 @@ async fn offline_mode_serves_only_the_cache() {
 async fn a_full_queue_rejects_fast_with_retry_after() {
     let s = Server::start(&["--render-workers", "1", "--queue", "0"]).await;
     let c = reqwest::Client::new();
-    let text =
-        String::from_utf8(std::fs::read(common::structure("examples/5iy4.pdb")).unwrap()).unwrap();
+    let text = example_pdb();
     // Distinct requests (no cache hits), each heavy enough to overlap.
     let reqs = (0..6).map(|i| {
         c.post(s.url("/v1/render"))
@@ -557,8 +629,7 @@ async fn a_full_queue_rejects_fast_with_retry_after() {
 async fn sigterm_finishes_the_render_in_flight_then_exits() {
     let mut s = Server::start(&[]).await;
     let c = reqwest::Client::new();
-    let text =
-        String::from_utf8(std::fs::read(common::structure("examples/5iy4.pdb")).unwrap()).unwrap();
+    let text = example_pdb();
     let req = c
         .post(s.url("/v1/render"))
         .json(&serde_json::json!({
@@ -597,20 +668,19 @@ async fn sigterm_finishes_the_render_in_flight_then_exits() {
     );
 }
 
-/// Schemathesis (PyPI) checks the responses against openapi.yaml, bounded
-/// in examples and time.
+/// The service serves openapi.yaml; Schemathesis (PyPI) checks the
+/// responses against it, bounded in examples and time.
 #[tokio::test]
-async fn responses_match_the_openapi_spec() {
-    let (mirror, _) = mirror().await;
-    let cache = tempfile::tempdir().unwrap();
-    let template = format!("{mirror}/ok/train/{{id_lower}}.cif.gz");
-    let s = Server::start(&[
-        "--pdb-mirror",
-        &template,
-        "--fetch-cache",
-        cache.path().to_str().unwrap(),
-    ])
-    .await;
+async fn serves_openapi_yaml_and_responses_match_it() {
+    let m = mirrored_server(&[]).await;
+    let s = &m.server;
+    let spec = reqwest::get(s.url("/openapi.yaml"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(spec.starts_with("openapi: 3.1.0"));
     let st = common::root().join(".venv/bin/schemathesis");
     // Its cache (.schemathesis/) goes to a scratch folder, not the repository.
     let scratch = tempfile::tempdir().unwrap();
