@@ -87,6 +87,77 @@ paths:
         '500': {$ref: '#/components/responses/Problem'}
         '502': {$ref: '#/components/responses/Problem'}
         '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/animations:
+    post:
+      operationId: animationCreate
+      summary: Start an animation job (still, rock, turntable or zoom) — each frame one render.
+      description: >-
+        The same structure and options as POST /v1/render (JSON), plus `animation`, `format` and `fps`.
+        Frames share the render queue with single renders, one frame per turn. Limits: frames,
+        size × size × frames, unfinished jobs per client, retained result bytes and time (service flags).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              allOf:
+                - $ref: '#/components/schemas/RenderOptions'
+                - type: object
+                  properties:
+                    pdb_id: {$ref: '#/components/schemas/StructureId'}
+                    structure: {type: string, description: Inline PDB or mmCIF text.}
+                    animation: {$ref: '#/components/schemas/AnimationSpec'}
+                    format: {enum: [apng, gif, zip], default: apng}
+                    fps: {type: integer, minimum: 1, maximum: 100, default: 12}
+      responses:
+        '202':
+          description: Accepted; poll the Location.
+          headers:
+            Location: {schema: {type: string}, description: '/v1/animations/{id}'}
+          content:
+            application/json: {schema: {$ref: '#/components/schemas/AnimationStatus'}}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '413': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+        '429': {$ref: '#/components/responses/Unavailable'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/animations/{id}:
+    parameters:
+      - {name: id, in: path, required: true, schema: {type: string}}
+    get:
+      operationId: animationStatus
+      summary: State and progress of an animation job.
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json: {schema: {$ref: '#/components/schemas/AnimationStatus'}}
+        '404': {$ref: '#/components/responses/Problem'}
+    delete:
+      operationId: animationDelete
+      summary: Cancel a job and drop its result.
+      responses:
+        '204': {description: Cancelled and forgotten.}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/animations/{id}/result:
+    parameters:
+      - {name: id, in: path, required: true, schema: {type: string}}
+    get:
+      operationId: animationResult
+      summary: The finished animation file.
+      responses:
+        '200':
+          description: The file (APNG, GIF or zip of PNG frames).
+          content:
+            image/apng: {schema: {type: string}}
+            image/gif: {schema: {type: string}}
+            application/zip: {schema: {type: string}}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+        '500': {$ref: '#/components/responses/Problem'}
   /v1/styles:
     get:
       operationId: styles
@@ -195,6 +266,30 @@ paths:
             application/yaml: {schema: {}}
 components:
   schemas:
+    AnimationSpec:
+      type: object
+      additionalProperties: false
+      properties:
+        kind: {enum: [still, rock, turntable, zoom], default: still}
+        frames: {type: integer, minimum: 1, default: 24}
+        magnitude: {type: number, minimum: 0, maximum: 180, default: 20, description: 'rock: degrees either side'}
+        axis: {enum: [x, y, z], default: y, description: 'turntable: the view axis'}
+        from: {type: number, default: 300, description: 'zoom: start distance (Å)'}
+        to: {type: number, default: 50, description: 'zoom: end distance (Å)'}
+    AnimationStatus:
+      type: object
+      required: [id, state, frames_done, frames_total, elapsed_s, media_type]
+      properties:
+        id: {type: string}
+        state: {enum: [queued, running, done, failed, cancelled]}
+        frames_done: {type: integer}
+        frames_total: {type: integer}
+        elapsed_s: {type: number}
+        eta_s: {type: [number, 'null']}
+        media_type: {type: string}
+        result: {type: [string, 'null'], description: URL of the finished file.}
+        result_bytes: {type: [integer, 'null']}
+        error: {type: [string, 'null']}
     Backend:
       description: The execution provider and precision that run a model.
       type: object

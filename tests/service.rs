@@ -672,7 +672,14 @@ async fn sigterm_finishes_the_render_in_flight_then_exits() {
 /// responses against it, bounded in examples and time.
 #[tokio::test]
 async fn serves_openapi_yaml_and_responses_match_it() {
-    let m = mirrored_server(&[]).await;
+    // Animation jobs it starts stay tiny.
+    let m = mirrored_server(&[
+        "--max-animation-frames",
+        "4",
+        "--max-animation-pixels",
+        "300000",
+    ])
+    .await;
     let s = &m.server;
     let spec = reqwest::get(s.url("/openapi.yaml"))
         .await
@@ -704,4 +711,194 @@ async fn serves_openapi_yaml_and_responses_match_it() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(out.status.success(), "schemathesis found problems:\n{text}");
+}
+
+async fn start_animation(
+    c: &reqwest::Client,
+    s: &Server,
+    animation: serde_json::Value,
+    format: &str,
+) -> reqwest::Response {
+    let body = serde_json::json!({"structure": example_pdb(), "style": "test", "size": 64,
+        "viewport": {"fit": true}, "animation": animation, "format": format});
+    c.post(s.url("/v1/animations"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap()
+}
+
+async fn wait_done(c: &reqwest::Client, s: &Server, location: &str) -> serde_json::Value {
+    let t = Instant::now();
+    loop {
+        let st: serde_json::Value = c
+            .get(s.url(location))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if st["state"] != "queued" && st["state"] != "running" {
+            return st;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "job did not finish: {st}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+#[tokio::test]
+async fn an_animation_job_runs_reports_progress_and_serves_its_file() {
+    let s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
+    let r = start_animation(
+        &c,
+        &s,
+        serde_json::json!({"kind": "turntable", "frames": 5}),
+        "gif",
+    )
+    .await;
+    assert_eq!(r.status(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let first: serde_json::Value = r.json().await.unwrap();
+    assert_eq!(first["frames_total"], 5);
+    let st = wait_done(&c, &s, &location).await;
+    assert_eq!(st["state"], "done", "{st}");
+    assert_eq!(st["frames_done"], 5);
+    let r = c
+        .get(s.url(st["result"].as_str().unwrap()))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "image/gif");
+    let bytes = r.bytes().await.unwrap();
+    let mut dec = gif::DecodeOptions::new()
+        .read_info(std::io::Cursor::new(bytes))
+        .unwrap();
+    let mut n = 0;
+    while dec.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    assert_eq!(n, 5, "the file holds every planned frame");
+    // Deleting forgets it.
+    assert_eq!(
+        c.delete(s.url(&location)).send().await.unwrap().status(),
+        204
+    );
+    assert_eq!(c.get(s.url(&location)).send().await.unwrap().status(), 404);
+}
+
+#[tokio::test]
+async fn a_cancelled_animation_stops_and_has_no_result() {
+    let s = Server::start(&["--max-jobs-per-client", "1"]).await;
+    let c = reqwest::Client::new();
+    let r = start_animation(
+        &c,
+        &s,
+        serde_json::json!({"kind": "rock", "frames": 200}),
+        "apng",
+    )
+    .await;
+    assert_eq!(r.status(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    // Its result is not there before it finishes.
+    let early = c
+        .get(s.url(&format!("{location}/result")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(early.status(), 409);
+    // One unfinished job per client (this server's limit): a second is refused.
+    let second = start_animation(
+        &c,
+        &s,
+        serde_json::json!({"kind": "still", "frames": 1}),
+        "gif",
+    )
+    .await;
+    let p = problem(second, 429).await;
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("--max-jobs-per-client"),
+        "{p}"
+    );
+    assert_eq!(
+        c.delete(s.url(&location)).send().await.unwrap().status(),
+        204
+    );
+    assert_eq!(c.get(s.url(&location)).send().await.unwrap().status(), 404);
+    assert_eq!(
+        c.get(s.url(&format!("{location}/result")))
+            .send()
+            .await
+            .unwrap()
+            .status(),
+        404
+    );
+}
+
+#[tokio::test]
+async fn animation_limits_are_4xx_naming_the_limit() {
+    let s = Server::start(&[
+        "--max-animation-frames",
+        "10",
+        "--max-animation-pixels",
+        "100000",
+    ])
+    .await;
+    let c = reqwest::Client::new();
+    let r = start_animation(
+        &c,
+        &s,
+        serde_json::json!({"kind": "turntable", "frames": 11}),
+        "gif",
+    )
+    .await;
+    let p = problem(r, 422).await;
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("--max-animation-frames"),
+        "{p}"
+    );
+    // 64 × 64 × 30 > 100 000 pixels.
+    let r = start_animation(
+        &c,
+        &s,
+        serde_json::json!({"kind": "still", "frames": 1}),
+        "gif",
+    )
+    .await;
+    assert_eq!(r.status(), 202);
+    let body = serde_json::json!({"structure": example_pdb(), "style": "test", "size": 256,
+        "animation": {"kind": "turntable", "frames": 2}});
+    let p = problem(
+        c.post(s.url("/v1/animations"))
+            .json(&body)
+            .send()
+            .await
+            .unwrap(),
+        422,
+    )
+    .await;
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("--max-animation-pixels"),
+        "{p}"
+    );
+    let p = problem(
+        start_animation(&c, &s, serde_json::json!({"kind": "spin"}), "gif").await,
+        422,
+    )
+    .await;
+    assert!(p["detail"].as_str().unwrap().contains("kind"), "{p}");
 }

@@ -52,6 +52,21 @@ pub struct Config {
     /// Bytes of parsed structures kept in memory (new views of a recent structure skip parsing).
     #[arg(long, env = "PROT2PROT_STRUCTURE_CACHE_BYTES", default_value_t = 256 << 20)]
     pub structure_cache_bytes: usize,
+    /// Most frames in one animation job.
+    #[arg(long, env = "PROT2PROT_MAX_ANIMATION_FRAMES", default_value_t = 240)]
+    pub max_animation_frames: usize,
+    /// Most pixels in one animation job (size × size × frames).
+    #[arg(long, env = "PROT2PROT_MAX_ANIMATION_PIXELS", default_value_t = 512 * 512 * 240)]
+    pub max_animation_pixels: u64,
+    /// Unfinished animation jobs allowed per client address.
+    #[arg(long, env = "PROT2PROT_MAX_JOBS_PER_CLIENT", default_value_t = 2)]
+    pub max_jobs_per_client: usize,
+    /// Bytes of finished animations kept for download (oldest dropped first).
+    #[arg(long, env = "PROT2PROT_JOB_RESULT_BYTES", default_value_t = 512 << 20)]
+    pub job_result_bytes: usize,
+    /// Seconds a finished animation is kept for download.
+    #[arg(long, env = "PROT2PROT_JOB_RETENTION_S", default_value_t = 900)]
+    pub job_retention_s: u64,
     /// URL template for PDB IDs ({id}: canonical ID, {id_lower}: lower case).
     #[arg(
         long,
@@ -113,6 +128,16 @@ impl Config {
         match self.model.session.intra_threads {
             0 => (cores() / self.workers()).max(1),
             n => n,
+        }
+    }
+
+    pub fn job_limits(&self) -> super::jobs::Limits {
+        super::jobs::Limits {
+            max_frames: self.max_animation_frames,
+            max_pixels: self.max_animation_pixels,
+            per_client: self.max_jobs_per_client,
+            result_bytes: self.job_result_bytes,
+            retention: Duration::from_secs(self.job_retention_s),
         }
     }
 

@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::Shared;
 use super::fetch::StructureId;
+use super::jobs;
 use super::options::{JsonRequest, Query, RenderOptions};
 use super::problem::Problem;
 use super::render::{self, Source};
@@ -140,6 +141,107 @@ async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptio
             "Content-Type {ctype:?}: send multipart/form-data (parts `structure`, `options`) or application/json"
         ),
     ))
+}
+
+/// `POST /v1/animations`: JSON body (`pdb_id` or inline `structure`, the
+/// render options, `animation`, `format`, `fps`) → 202 + Location.
+pub async fn animation_post(
+    State(state): State<Shared>,
+    axum::extract::ConnectInfo(addr): axum::extract::ConnectInfo<std::net::SocketAddr>,
+    req: Request,
+) -> Response {
+    let result = async {
+        let ctype = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        if !ctype.starts_with("application/json") {
+            return Err(Problem::new(
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported-media-type",
+                "Unsupported media type",
+                format!("Content-Type {ctype:?}: send application/json"),
+            ));
+        }
+        let bytes = read_body(&state, req.into_body()).await?;
+        // The error names the field (e.g. `animation.kind`).
+        let r: jobs::AnimationRequest =
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_slice(&bytes))
+                .map_err(|e| {
+                    Problem::invalid_options(format!(
+                        "JSON body, field `{}`: {}",
+                        e.path(),
+                        e.inner()
+                    ))
+                })?;
+        let source = match (&r.pdb_id, &r.structure) {
+            (Some(id), None) => Source::Id(StructureId::parse(id)?),
+            (None, Some(text)) => Source::Upload {
+                name: "structure".into(),
+                bytes: Bytes::from(text.clone()),
+            },
+            _ => {
+                return Err(Problem::bad_request(
+                    "give exactly one of `pdb_id` or `structure` (inline PDB/mmCIF text)",
+                ));
+            }
+        };
+        let job = jobs::submit(&state, addr.ip(), source, r)?;
+        let location = format!("/v1/animations/{}", job.id);
+        let mut resp = (StatusCode::ACCEPTED, Json(job.status())).into_response();
+        if let Ok(v) = HeaderValue::from_str(&location) {
+            resp.headers_mut().insert(header::LOCATION, v);
+        }
+        Ok(resp)
+    }
+    .await;
+    result.into_response()
+}
+
+/// `GET /v1/animations/{id}`: state and progress.
+pub async fn animation_status(
+    State(state): State<Shared>,
+    axum::extract::Path(id): axum::extract::Path<String>,
+) -> Response {
+    match state.jobs.get(&id) {
+        Ok(job) => Json(job.status()).into_response(),
+        Err(p) => p.into_response(),
+    }
+}
+
+/// `GET /v1/animations/{id}/result`: the finished file.
+pub async fn animation_result(
+    State(state): State<Shared>,
+    axum::extract::Path(id): axum::extract::Path<String>,
+) -> Response {
+    let result = state.jobs.get(&id).and_then(|job| job.result());
+    match result {
+        Ok((bytes, media_type, ext)) => {
+            let mut r = (StatusCode::OK, bytes).into_response();
+            r.headers_mut()
+                .insert(header::CONTENT_TYPE, HeaderValue::from_static(media_type));
+            if let Ok(v) =
+                HeaderValue::from_str(&format!("attachment; filename=\"prot2prot-{id}.{ext}\""))
+            {
+                r.headers_mut().insert(header::CONTENT_DISPOSITION, v);
+            }
+            r
+        }
+        Err(p) => p.into_response(),
+    }
+}
+
+/// `DELETE /v1/animations/{id}`: cancel and forget.
+pub async fn animation_delete(
+    State(state): State<Shared>,
+    axum::extract::Path(id): axum::extract::Path<String>,
+) -> Response {
+    match state.jobs.delete(&id) {
+        Ok(()) => StatusCode::NO_CONTENT.into_response(),
+        Err(p) => p.into_response(),
+    }
 }
 
 #[derive(Serialize)]

@@ -6,6 +6,7 @@ pub mod cache;
 pub mod config;
 pub mod fetch;
 pub mod handlers;
+pub mod jobs;
 pub mod metrics;
 pub mod options;
 pub mod problem;
@@ -40,6 +41,7 @@ pub struct AppState {
     pub queue: queue::Queue,
     pub cache: render::PngCache,
     pub structures: render::StructureCache,
+    pub jobs: jobs::Jobs,
 }
 
 pub type Shared = Arc<AppState>;
@@ -59,6 +61,7 @@ impl AppState {
             queue: queue::Queue::new(config.workers(), config.queue),
             cache: render::PngCache::new(config.cache_bytes),
             structures: render::StructureCache::new(config.structure_cache_bytes),
+            jobs: jobs::Jobs::new(config.job_limits()),
             fetcher,
             metrics,
             models,
@@ -113,6 +116,18 @@ pub fn router(state: Shared) -> Router {
             get(handlers::render_get).post(handlers::render_post),
         )
         .route("/v1/styles", get(handlers::styles))
+        .route(
+            "/v1/animations",
+            axum::routing::post(handlers::animation_post),
+        )
+        .route(
+            "/v1/animations/{id}",
+            get(handlers::animation_status).delete(handlers::animation_delete),
+        )
+        .route(
+            "/v1/animations/{id}/result",
+            get(handlers::animation_result),
+        )
         .route("/healthz", get(handlers::healthz))
         .route("/readyz", get(handlers::readyz))
         .route("/metrics", get(handlers::metrics))
@@ -143,7 +158,9 @@ pub fn router(state: Shared) -> Router {
 pub async fn serve(state: Shared) -> std::io::Result<()> {
     let listener = tokio::net::TcpListener::bind(&state.config.bind).await?;
     tracing::info!(addr = %listener.local_addr()?, models = state.models.models.len(), ready = state.models.ready(), "listening");
-    axum::serve(listener, router(state))
+    // Client addresses: the per-client animation job limit.
+    let app = router(state).into_make_service_with_connect_info::<std::net::SocketAddr>();
+    axum::serve(listener, app)
         .with_graceful_shutdown(shutdown_signal())
         .await?;
     tracing::info!("shut down cleanly");

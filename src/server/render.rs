@@ -109,20 +109,7 @@ pub async fn execute(
             ),
         },
     };
-    let (name, bytes) = match source {
-        Source::Upload { name, bytes } => (name, bytes),
-        Source::Id(id) => {
-            let r = state.fetcher.get(&id).await;
-            let label = match &r {
-                Ok((_, Origin::Cache)) => "cache",
-                Ok((_, Origin::Mirror)) => "mirror",
-                Err(p) if p.status == StatusCode::NOT_FOUND => "not_found",
-                Err(_) => "error",
-            };
-            state.metrics.fetches.with_label_values(&[label]).inc();
-            (id.as_str().to_string(), r?.0)
-        }
-    };
+    let (name, bytes) = structure_bytes(&state, source).await?;
     let content: [u8; 32] = Sha256::digest(&bytes).into();
     let mut h = Sha256::new();
     h.update(content);
@@ -215,7 +202,26 @@ pub async fn execute(
 
 /// The parsed structure, from the cache when this content, name and
 /// filters were parsed before.
-fn load_structure(
+/// The structure's name and bytes: the upload, or the file fetched by ID
+/// (disk cache, then the mirror).
+pub async fn structure_bytes(state: &Shared, source: Source) -> Result<(String, Bytes), Problem> {
+    match source {
+        Source::Upload { name, bytes } => Ok((name, bytes)),
+        Source::Id(id) => {
+            let r = state.fetcher.get(&id).await;
+            let label = match &r {
+                Ok((_, Origin::Cache)) => "cache",
+                Ok((_, Origin::Mirror)) => "mirror",
+                Err(p) if p.status == StatusCode::NOT_FOUND => "not_found",
+                Err(_) => "error",
+            };
+            state.metrics.fetches.with_label_values(&[label]).inc();
+            Ok((id.as_str().to_string(), r?.0))
+        }
+    }
+}
+
+pub fn load_structure(
     st: &Shared,
     name: &str,
     bytes: &[u8],
