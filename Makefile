@@ -71,15 +71,15 @@ dataset-1024: build training/.venv/.installed
 # the background): `make train STYLE=chalk`, then `make export STYLE=chalk`
 # writes it into models/ and measures it (training/pix2pix/README.md).
 STYLE ?= chalk
-training/pix2pix/.venv/.installed: training/pix2pix/requirements.txt training/pix2pix/setup.sh
-	training/pix2pix/setup.sh
+training/pix2pix/.venv/.installed: training/pix2pix/requirements.txt training/pix2pix/scripts/setup.sh
+	training/pix2pix/scripts/setup.sh
 	touch $@
 
 train: build training/pix2pix/.venv/.installed
-	nice -n 5 training/pix2pix/train_style.sh $(STYLE)
+	nice -n 5 training/pix2pix/scripts/train_style.sh $(STYLE)
 
 export: build training/pix2pix/.venv/.installed
-	training/pix2pix/export_style.sh $(STYLE)
+	training/pix2pix/scripts/export_style.sh $(STYLE)
 
 lint:
 	cargo fmt --all -- --check

@@ -2,7 +2,8 @@
 """Seconds per training step (one D + one G update, train.py's own train_step)
 at each size, fp32 against bf16 autocast, interleaved (fp32, bf16, fp32, ...)
 so both see the same load on a shared machine. Reports the median and the
-minimum wall time, and CPU seconds, per configuration.
+minimum wall time, and CPU seconds, per configuration. train_step lives in
+p2p/model.py.
 
     training/pix2pix/.venv/bin/python training/pix2pix/bench_steps.py --sizes 256,512 --reps 6
 """
@@ -13,8 +14,8 @@ import time
 
 import torch
 
-from networks import PatchDiscriminator, build_generator, init_weights
-from train import train_step
+from p2p.model import train_step
+from p2p.networks import PatchDiscriminator, build_generator, init_weights
 
 
 def main() -> None:

@@ -10,9 +10,11 @@ from pathlib import Path
 
 import torch
 
+from p2p.checkpoint import checkpoints
+
 
 def latest(run: Path) -> Path:
-    cks = sorted((run / "checkpoints").glob("ckpt-*.pt"))
+    cks = checkpoints(run)
     if not cks:
         sys.exit(f"error: no checkpoint in {run}")
     return cks[-1]

@@ -19,7 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-DEFAULT_RUNS = Path.home() / ".cache" / "prot2prot" / "runs"
+from p2p.paths import DEFAULT_RUNS
 
 
 def records(run: Path) -> list[dict]:

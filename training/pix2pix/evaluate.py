@@ -34,8 +34,9 @@ from PIL import Image, ImageDraw
 from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 from tqdm import tqdm
 
-import data as D
-from sessions import BACKENDS, make_session
+from p2p import data as D
+from p2p.paths import DEFAULT_EVAL_DIR
+from p2p.sessions import BACKENDS, make_session
 
 PSNR_CAP = 100.0  # identical images have infinite PSNR, which JSON cannot hold
 
@@ -152,7 +153,7 @@ def main(argv=None) -> int:
     if not model_path.is_file():
         print(f"error: model file not found: {model_path}", file=sys.stderr)
         return 2
-    out_dir = args.out_dir or Path.home() / ".cache" / "prot2prot" / "eval" / f"{model_id}-{size}"
+    out_dir = args.out_dir or DEFAULT_EVAL_DIR / f"{model_id}-{size}"
     try:
         views = D.list_views(args.data_dir, args.split, args.source_size, style)[: args.max_views]
         sk, tg = D.load_arrays(views, args.split, args.source_size, size, style, cache_dir=args.cache_dir,

@@ -32,10 +32,12 @@ import torch
 from onnx import TensorProto, helper, numpy_helper
 from PIL import Image
 
-import data as D
-from bf16_tolerance import measure as measure_bf16
-from networks import build_generator
-from sessions import make_session
+from p2p import data as D
+from p2p.bf16 import measure as measure_bf16
+from p2p.checkpoint import CheckpointError
+from p2p.checkpoint import load as load_checkpoint
+from p2p.networks import build_generator
+from p2p.sessions import make_session
 
 OPSET = 17
 # Known, harmless messages of the TorchScript exporter: dynamo=False is chosen on
@@ -58,20 +60,6 @@ MANIFEST_FORMAT = "prot2prot-models"
 
 class ExportError(Exception):
     pass
-
-
-def load_checkpoint(path: Path) -> tuple[dict, Path]:
-    if path.is_dir():
-        cks = sorted((path / "checkpoints").glob("ckpt-*.pt")) or sorted(path.glob("ckpt-*.pt"))
-        if not cks:
-            raise ExportError(f"no checkpoint (checkpoints/ckpt-*.pt) in {path}")
-        path = cks[-1]
-    if not path.is_file():
-        raise ExportError(f"checkpoint not found: {path}")
-    ck = torch.load(path, map_location="cpu", weights_only=False)
-    if ck.get("format") != "prot2prot-pix2pix-ckpt-1":
-        raise ExportError(f"{path} is not a training/pix2pix checkpoint")
-    return ck, path
 
 
 def run_ort(path: Path, x: np.ndarray) -> np.ndarray:
@@ -185,7 +173,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         return export(args)
-    except (ExportError, D.DataError) as e:
+    except (ExportError, CheckpointError, D.DataError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
 

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from data import DEFAULT_BIN, REPO, STYLES
+from p2p.data import STYLES
+from p2p.paths import DEFAULT_BIN, REPO
 
 SAMPLES = REPO / "training" / "samples"
 STRUCTURES = REPO.parent / "shared" / "structures"

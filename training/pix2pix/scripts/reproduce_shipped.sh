@@ -11,7 +11,7 @@
 # (MODELS= to write elsewhere). Weights match the shipped ones to float
 # rounding, not bitwise, unless THREADS (1 in round 1, 2 in round 2) and the CPU match.
 #
-#   training/pix2pix/reproduce_shipped.sh chalk
+#   training/pix2pix/scripts/reproduce_shipped.sh chalk
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 style="${1:?usage: reproduce_shipped.sh STYLE (simple_surf, chalk or chalk_shadow)}"

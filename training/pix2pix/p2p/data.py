@@ -1,4 +1,4 @@
-"""Dataset access shared by train.py, export.py and evaluate.py.
+"""Dataset access shared by train.py, export.py, evaluate.py and the tools (numpy only, no torch).
 
 Reads the layout written by training/dataset/make_dataset.py:
 
@@ -30,11 +30,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-HERE = Path(__file__).resolve().parent
-REPO = HERE.parent.parent
-DEFAULT_DATA_DIR = Path(os.environ.get("PROT2PROT_DATASET", Path.home() / ".cache" / "prot2prot" / "dataset"))
-DEFAULT_CACHE_DIR = Path.home() / ".cache" / "prot2prot" / "pix2pix-cache"
-DEFAULT_BIN = REPO / "target" / "release" / "prot2prot"
+from .paths import DEFAULT_BIN, DEFAULT_CACHE_DIR, DEFAULT_DATA_DIR, REPO  # noqa: F401 (re-exported)
+
 STYLES = ("simple_surf", "chalk", "chalk_shadow")
 CACHE_VERSION = "p2p-cache-1"
 

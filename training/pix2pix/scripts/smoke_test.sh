@@ -5,12 +5,13 @@
 # evaluate, and step timings. Everything goes under $SMOKE (default
 # /tmp/p2p-smoke); nothing is written to models/. Takes ~10 min on 2 busy cores.
 #
-#   training/pix2pix/smoke_test.sh            # all
-#   STEPS=30 TIMING_REPS=6 training/pix2pix/smoke_test.sh
+#   training/pix2pix/scripts/smoke_test.sh            # all
+#   STEPS=30 TIMING_REPS=6 training/pix2pix/scripts/smoke_test.sh
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-repo="$(cd "$here/../.." && pwd)"
-py="$here/.venv/bin/python"
+top="$(cd "$here/.." && pwd)"  # training/pix2pix
+repo="$(cd "$top/../.." && pwd)"
+py="$top/.venv/bin/python"
 bin="$repo/target/release/prot2prot"
 S="${SMOKE:-/tmp/p2p-smoke}"
 STEPS="${STEPS:-30}"
@@ -20,7 +21,7 @@ export ORT_DYLIB_PATH="${ORT_DYLIB_PATH:-$repo/.venv/lib/python3.11/site-package
 [ -x "$bin" ] || { echo "error: $bin missing (cargo build --release)" >&2; exit 1; }
 rm -rf "$S"; mkdir -p "$S"
 common=(--data-dir "$S/data" --cache-dir "$S/cache")
-run() { nice -n 10 "$py" "$here/$1" "${@:2}"; }
+run() { nice -n 10 "$py" "$top/$1" "${@:2}"; }
 
 echo "== data"
 run make_smoke_data.py --out "$S/data"
@@ -34,7 +35,7 @@ echo "== interrupt (SIGTERM) and resume == uninterrupted"
 run train.py --style chalk --size 256 "${common[@]}" --run-dir "$S/runs/straight" --bf16 --max-steps 12 \
     --log-every 4 --val-every 1000 2>/dev/null
 # Not through run(): $! must be the trainer itself (nice execs it), not a subshell.
-nice -n 10 "$py" "$here/train.py" --style chalk --size 256 "${common[@]}" --run-dir "$S/runs/interrupted" --bf16 \
+nice -n 10 "$py" "$top/train.py" --style chalk --size 256 "${common[@]}" --run-dir "$S/runs/interrupted" --bf16 \
     --max-steps 12 --log-every 1 --val-every 1000 2>/dev/null &
 pid=$!
 # Stop it once it has logged a few steps.

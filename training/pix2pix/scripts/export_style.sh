@@ -5,12 +5,13 @@
 # at each size and store the results in their manifest entries. Sizes without test views (e.g. no 1024² teacher renders
 # yet) are reported and skipped.
 #
-#   training/pix2pix/export_style.sh chalk
-#   RUNS=~/.cache/prot2prot/runs-v2 STAGES=512 training/pix2pix/export_style.sh chalk   # only <style>-512
+#   training/pix2pix/scripts/export_style.sh chalk
+#   RUNS=~/.cache/prot2prot/runs-v2 STAGES=512 training/pix2pix/scripts/export_style.sh chalk   # only <style>-512
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-repo="$(cd "$here/../.." && pwd)"
-py="$here/.venv/bin/python"
+top="$(cd "$here/.." && pwd)"  # training/pix2pix
+repo="$(cd "$top/../.." && pwd)"
+py="$top/.venv/bin/python"
 style="${1:?usage: export_style.sh STYLE (simple_surf, chalk or chalk_shadow)}"
 RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
 MODELS="${MODELS:-$repo/models}"
@@ -25,7 +26,7 @@ for stage in 256 512; do
     want "$stage" || continue
     id="$style-$stage"
     sizes=$([ "$stage" = 256 ] && echo 256 || echo 512,1024)
-    "$py" "$here/export.py" --checkpoint "$RUNS/$id" --manifest "$MODELS/manifest.json" --id "$id" \
+    "$py" "$top/export.py" --checkpoint "$RUNS/$id" --manifest "$MODELS/manifest.json" --id "$id" \
         --sizes "$sizes" --fp16-weights
     timing="$sizes"  # timed once, with the model's first evaluation
     for size in ${sizes//,/ }; do
@@ -34,7 +35,7 @@ for stage in 256 512; do
             echo "== $id $size²: no test views at $DATA/test/$source, not evaluated"
             continue
         fi
-        "$py" "$here/evaluate.py" --manifest "$MODELS/manifest.json" --id "$id" --size "$size" \
+        "$py" "$top/evaluate.py" --manifest "$MODELS/manifest.json" --id "$id" --size "$size" \
             --source-size "$source" --data-dir "$DATA" --timing-sizes "$timing" --timing-runs 7 --write-quality
         timing=""
     done

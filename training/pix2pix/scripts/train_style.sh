@@ -5,11 +5,11 @@
 # Rerun the same command after an interruption: a finished stage is skipped, an
 # unfinished one resumes from its latest checkpoint.
 #
-#   training/pix2pix/train_style.sh chalk
-#   STEPS_256=6000 STEPS_512=1500 THREADS=1 training/pix2pix/train_style.sh chalk_shadow
-#   DEVICE=cuda training/pix2pix/train_style.sh simple_surf     # same script on a GPU
+#   training/pix2pix/scripts/train_style.sh chalk
+#   STEPS_256=6000 STEPS_512=1500 THREADS=1 training/pix2pix/scripts/train_style.sh chalk_shadow
+#   DEVICE=cuda training/pix2pix/scripts/train_style.sh simple_surf     # same script on a GPU
 #   RUNS=~/.cache/prot2prot/runs-v2 INIT_RUNS=~/.cache/prot2prot/runs STEPS_256=1000 STEPS_512=1200 \
-#       training/pix2pix/train_style.sh chalk --lr 1e-4    # continue earlier runs (e.g. on a grown dataset)
+#       training/pix2pix/scripts/train_style.sh chalk --lr 1e-4    # continue earlier runs (e.g. on a grown dataset)
 #
 # INIT_RUNS: each stage warm-starts from $INIT_RUNS/<style>-<size> instead of
 # stage 2 from stage 1; the manifest's provenance keeps the whole chain.
@@ -19,7 +19,8 @@
 # for why at this compute budget), bf16 autocast, batch 1.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-py="$here/.venv/bin/python"
+top="$(cd "$here/.." && pwd)"  # training/pix2pix
+py="$top/.venv/bin/python"
 style="${1:?usage: train_style.sh STYLE [train.py options for both stages]}"
 shift
 extra=("$@")  # e.g. --data-dir DIR --lambda-gan 1
@@ -43,7 +44,7 @@ stage() {
     local start=("$@")
     if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume); fi
     echo "== $style $size²: $steps steps -> $dir"
-    "$py" "$here/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan 0 --device "$DEVICE" \
+    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan 0 --device "$DEVICE" \
         --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
 }
 
@@ -54,4 +55,4 @@ else
     stage 256 "$STEPS_256"
     stage 512 "$STEPS_512" --init-from "$RUNS/$style-256"
 fi
-echo "== $style trained: export with training/pix2pix/export_style.sh $style"
+echo "== $style trained: export with training/pix2pix/scripts/export_style.sh $style"

@@ -1,0 +1,147 @@
+"""The pix2pix model as train.py optimises it (after the original's
+models/pix2pix_model.py): generator and PatchGAN, their Adam optimisers and
+LR schedules, one training step, validation.
+
+Construction seeds torch (--seed) and draws the weights in a fixed order
+(build G, build D, init G, init D); dropout is the only other user of the
+global RNG, so a run with the same seed gives the same weights.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from skimage.metrics import structural_similarity
+
+from . import data as D
+from .networks import PatchDiscriminator, build_generator, init_weights
+
+
+def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, amp: dict,
+               lambda_l1: float, lambda_gan: float = 1.0) -> dict[str, float]:
+    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1).
+
+    lambda_gan 0 trains G on L1 alone and never runs D: measured here (bf16,
+    2 cores) 0.224 vs 0.268 s a step at 256², 0.62 vs 0.96 s at 512².
+    """
+    bce = F.binary_cross_entropy_with_logits
+    with torch.autocast(**amp):
+        fake_b = G(real_a)
+    out: dict[str, float] = {}
+    if lambda_gan > 0:
+        # Discriminator: real pairs -> 1, generated pairs -> 0 (halved, as in pix2pix).
+        for p in Dn.parameters():
+            p.requires_grad_(True)
+        opt_D.zero_grad(set_to_none=True)
+        with torch.autocast(**amp):
+            pred_fake = Dn(torch.cat([real_a, fake_b.detach()], 1)).float()
+            pred_real = Dn(torch.cat([real_a, real_b], 1)).float()
+        loss_d_fake = bce(pred_fake, torch.zeros_like(pred_fake))
+        loss_d_real = bce(pred_real, torch.ones_like(pred_real))
+        loss_d = 0.5 * (loss_d_fake + loss_d_real)
+        loss_d.backward()
+        opt_D.step()
+        out.update(D_real=loss_d_real.item(), D_fake=loss_d_fake.item())
+        for p in Dn.parameters():
+            p.requires_grad_(False)
+    # Generator: fool D (if any), stay close to the teacher in L1.
+    opt_G.zero_grad(set_to_none=True)
+    loss_g_l1 = F.l1_loss(fake_b.float(), real_b) * lambda_l1
+    loss_g = loss_g_l1
+    if lambda_gan > 0:
+        with torch.autocast(**amp):
+            pred_fake = Dn(torch.cat([real_a, fake_b], 1)).float()
+        loss_g_gan = bce(pred_fake, torch.ones_like(pred_fake))
+        loss_g = loss_g + lambda_gan * loss_g_gan
+        out["G_GAN"] = loss_g_gan.item()
+    loss_g.backward()
+    opt_G.step()
+    out["G_L1"] = loss_g_l1.item()
+    return out
+
+
+class Pix2Pix:
+    """G and D with train.py's options (--ngf, --ndf, --num-downs, --upsample, --no-dropout,
+    --lr, --beta1, --lambda-l1, --lambda-gan, --bf16, --seed), freshly initialised."""
+
+    def __init__(self, args, device: torch.device):
+        self.device = device
+        torch.manual_seed(args.seed)
+        self.arch = {"num_downs": args.num_downs, "ngf": args.ngf, "dropout": not args.no_dropout,
+                     "upsample": args.upsample}
+        self.G = build_generator(self.arch).to(device)
+        self.D = PatchDiscriminator(in_ch=6, ndf=args.ndf).to(device)
+        init_weights(self.G)
+        init_weights(self.D)
+        self.opt_G = torch.optim.Adam(self.G.parameters(), lr=args.lr, betas=(args.beta1, 0.999))
+        self.opt_D = torch.optim.Adam(self.D.parameters(), lr=args.lr, betas=(args.beta1, 0.999))
+        self.sched_G = self.sched_D = None  # set_schedule
+        self.amp = dict(device_type=device.type, dtype=torch.bfloat16, enabled=args.bf16)
+        self.lambda_l1, self.lambda_gan = args.lambda_l1, args.lambda_gan
+
+    @property
+    def n_params(self) -> int:
+        """Parameters of the generator (the exported model)."""
+        return sum(p.numel() for p in self.G.parameters())
+
+    @property
+    def lr(self) -> float:
+        return self.opt_G.param_groups[0]["lr"]
+
+    def load_nets(self, ck: dict) -> None:
+        """G and D from a checkpoint (a warm start, or the first half of a resume)."""
+        self.G.load_state_dict(ck["G"])
+        self.D.load_state_dict(ck["D"])
+
+    def load_optimisers(self, ck: dict) -> None:
+        self.opt_G.load_state_dict(ck["opt_G"])
+        self.opt_D.load_state_dict(ck["opt_D"])
+
+    def set_schedule(self, const_steps: int, decay_steps: int, ck: dict | None = None) -> None:
+        """Constant LR for const_steps, then linear decay to zero over decay_steps (per step);
+        with a checkpoint, the schedulers continue where it stopped. Call after load_optimisers."""
+
+        def lr_factor(step: int) -> float:  # a plain function: LambdaLR keeps it out of its state dict
+            return 1.0 - max(0, step - const_steps) / max(1, decay_steps)
+
+        self.sched_G = torch.optim.lr_scheduler.LambdaLR(self.opt_G, lr_factor)
+        self.sched_D = torch.optim.lr_scheduler.LambdaLR(self.opt_D, lr_factor)
+        if ck is not None:
+            self.sched_G.load_state_dict(ck["sched_G"])
+            self.sched_D.load_state_dict(ck["sched_D"])
+
+    def train(self) -> None:
+        self.G.train()
+        self.D.train()
+
+    def optimize(self, real_a: torch.Tensor, real_b: torch.Tensor) -> dict[str, float]:
+        """One training step on a (sketch, teacher) batch, then one step of both LR schedules: the losses."""
+        losses = train_step(self.G, self.D, self.opt_G, self.opt_D, real_a.to(self.device), real_b.to(self.device),
+                            self.amp, self.lambda_l1, self.lambda_gan)
+        self.sched_G.step()
+        self.sched_D.step()
+        return losses
+
+    def state_dicts(self) -> dict:
+        return {"G": self.G.state_dict(), "D": self.D.state_dict(),
+                "opt_G": self.opt_G.state_dict(), "opt_D": self.opt_D.state_dict(),
+                "sched_G": self.sched_G.state_dict(), "sched_D": self.sched_D.state_dict()}
+
+    def validate(self, data) -> tuple[float, float, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+        """Mean L1 (training units) and SSIM (8-bit images, as evaluate.py measures it) of G in eval mode
+        over data's validation views (a p2p.aligned.AlignedData), and the first view's
+        (sketch, teacher, generated) for a preview."""
+        self.G.eval()
+        total, ssim, first = 0.0, 0.0, None
+        with torch.no_grad(), torch.autocast(**self.amp):
+            for i in range(len(data.val_views)):
+                a, b = data.val_pair(i)
+                fake = self.G(a.to(self.device)).float().cpu()
+                total += F.l1_loss(fake, b).item()
+                ssim += structural_similarity(np.asarray(data.val_targets[i]), D.to_image_np(fake.numpy()),
+                                              channel_axis=-1, data_range=255)
+                if i == 0:
+                    first = (a[0], b[0], fake[0])
+        self.G.train()
+        return total / len(data.val_views), ssim / len(data.val_views), first

@@ -1,0 +1,85 @@
+"""train.py's command line: the options, their checks, and the settings a
+resumed run must keep."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from . import data as D
+from .networks import UPSAMPLE_MODES
+from .paths import DEFAULT_RUNS
+
+# Arguments that define the model or its optimisation; a resumed run must keep them.
+FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
+                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "epochs", "epochs_decay",
+                   "steps", "jitter", "seed")
+
+
+def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    g = ap.add_argument_group("data")
+    g.add_argument("--style", required=True, choices=D.STYLES)
+    g.add_argument("--size", type=int, default=512, help="training size (multiple of 128, <= --source-size)")
+    g.add_argument("--data-dir", type=Path, default=D.DEFAULT_DATA_DIR)
+    g.add_argument("--source-size", type=int, default=512, help="size of the dataset's views")
+    g.add_argument("--split", default="train")
+    g.add_argument("--max-views", type=int, default=None,
+                   help="train on the first N views only (view ids are prefix-stable: reproduces a run made "
+                        "while the split was growing)")
+    g.add_argument("--val-split", default="test", help="held-out split for validation L1 (skipped if absent)")
+    g.add_argument("--cache-dir", type=Path, default=D.DEFAULT_CACHE_DIR)
+    g.add_argument("--sketch-resize", choices=("native", "downscale"), default="native",
+                   help="below the source size: re-draw sketches with the CLI (native) or downscale them")
+    g.add_argument("--bin", type=Path, default=D.DEFAULT_BIN, help="prot2prot CLI (for native sketches)")
+    g = ap.add_argument_group("model")
+    g.add_argument("--ngf", type=int, default=32)
+    g.add_argument("--ndf", type=int, default=64)
+    g.add_argument("--num-downs", type=int, default=7, help="7 = unet_128")
+    g.add_argument("--upsample", choices=UPSAMPLE_MODES, default="nearest")
+    g.add_argument("--no-dropout", action="store_true")
+    g = ap.add_argument_group("optimisation")
+    g.add_argument("--batch-size", type=int, default=1)
+    g.add_argument("--lr", type=float, default=2e-4)
+    g.add_argument("--beta1", type=float, default=0.5)
+    g.add_argument("--lambda-l1", type=float, default=100.0)
+    g.add_argument("--lambda-gan", type=float, default=1.0,
+                   help="weight of the adversarial loss; 0 = L1 only, no discriminator (much cheaper steps)")
+    g.add_argument("--epochs", type=int, default=1000, help="epochs at constant LR")
+    g.add_argument("--epochs-decay", type=int, default=1000, help="epochs of linear LR decay to zero")
+    g.add_argument("--steps", type=int, default=None,
+                   help="planned steps in total, instead of --epochs/--epochs-decay (the last half decays the LR)")
+    g.add_argument("--max-steps", type=int, default=None, help="stop after this many steps in total (schedule unchanged)")
+    g.add_argument("--jitter", type=float, default=286 / 256, help="resize factor before the random crop (1 = off)")
+    g.add_argument("--seed", type=int, default=0)
+    g = ap.add_argument_group("run")
+    g.add_argument("--run-dir", type=Path, default=None, help=f"default {DEFAULT_RUNS}/<style>-<size>")
+    g.add_argument("--resume", action="store_true", help="continue from the latest checkpoint in --run-dir")
+    g.add_argument("--init-from", type=Path, default=None,
+                   help="start G and D from this checkpoint (file, or run directory: its latest) with a fresh "
+                        "optimiser and schedule, e.g. a run at a smaller size (the nets are fully convolutional)")
+    g.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
+    g.add_argument("--bf16", action="store_true", help="bfloat16 autocast (CPU or CUDA)")
+    g.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = torch default)")
+    g.add_argument("--ckpt-every", type=int, default=500)
+    g.add_argument("--keep", type=int, default=3, help="checkpoints to keep (older ones are deleted)")
+    g.add_argument("--log-every", type=int, default=10)
+    g.add_argument("--val-every", type=int, default=1000)
+    g.add_argument("--val-max", type=int, default=32, help="held-out views used for validation L1")
+    a = ap.parse_args(argv)
+    if a.size % 2 ** a.num_downs:
+        ap.error(f"--size {a.size} must be divisible by {2 ** a.num_downs} (2**--num-downs)")
+    if a.run_dir is None:
+        a.run_dir = DEFAULT_RUNS / f"{a.style}-{a.size}"
+    if a.jitter < 1.0:
+        ap.error("--jitter must be >= 1")
+    if a.steps is not None and a.steps < 1:
+        ap.error("--steps must be >= 1")
+    if a.init_from is not None and a.resume:
+        ap.error("--init-from starts a new run; it cannot be combined with --resume")
+    return a
+
+
+def config_dict(args: argparse.Namespace) -> dict:
+    """The arguments as JSON values (config.json, and every checkpoint's "config")."""
+    return {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}

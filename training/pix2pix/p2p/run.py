@@ -1,0 +1,237 @@
+"""One training run of train.py: its directory and logs, the device, the
+start (resume or warm start, LR schedule, config.json), per-step logging,
+validation with previews, checkpoints, and the end (done or interrupted).
+
+Run directory (--run-dir):
+    config.json           arguments of the first start
+    train.log, log.jsonl  human log and machine log (losses, LR, step times, validation)
+    init_from.json        the warm start (--init-from), if any
+    checkpoints/ckpt-NNNNNNNN.pt   every --ckpt-every steps, at the end, and on SIGINT/SIGTERM
+    previews/step-NNNNNNNN.png     sketch | teacher | generator on a held-out view
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from PIL import Image
+
+from . import checkpoint
+from . import data as D
+from .aligned import AlignedData
+from .logs import JsonLog, StepLog, setup_logging
+from .model import Pix2Pix
+from .options import FIXED_ON_RESUME, config_dict
+
+
+class Abort(Exception):
+    """Ends train.py with exit status `code`; the reason has been logged (or printed) already."""
+
+    def __init__(self, code: int):
+        super().__init__(code)
+        self.code = code
+
+
+class StopSignal:
+    """SIGINT/SIGTERM ask the training loop to stop after the current step (train.py then saves a
+    checkpoint and exits with 128 + the signal); a second signal interrupts at once."""
+
+    def __init__(self):
+        self.signum: int | None = None
+        signal.signal(signal.SIGINT, self._on_signal)
+        signal.signal(signal.SIGTERM, self._on_signal)
+
+    def _on_signal(self, signum, frame):
+        if self.signum is not None:  # second signal: give up at once
+            raise KeyboardInterrupt
+        self.signum = signum
+
+
+def preview(path: Path, sketch: torch.Tensor, target: torch.Tensor, fake: torch.Tensor) -> None:
+    imgs = [D.to_image_np(t[None].float().numpy()) for t in (sketch, target, fake)]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(np.concatenate(imgs, axis=1)).save(path)
+
+
+class TrainRun:
+    """Opening a run checks --run-dir against --resume, starts the logs and sets up the device
+    (threads, deterministic algorithms); Abort on a problem."""
+
+    def __init__(self, args):
+        self.args = args
+        self.dir: Path = args.run_dir
+        self.existing = checkpoint.checkpoints(self.dir) if self.dir.is_dir() else []
+        if self.existing and not args.resume:
+            print(f"error: {self.dir} already has checkpoints; pass --resume to continue, or another --run-dir",
+                  file=sys.stderr)
+            raise Abort(2)
+        if args.resume and not self.existing:
+            print(f"error: --resume: no checkpoint in {self.dir / 'checkpoints'}", file=sys.stderr)
+            raise Abort(2)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.log = setup_logging(self.dir)
+        self.jlog = JsonLog(self.dir / "log.jsonl")
+        if args.device == "cuda" and not torch.cuda.is_available():
+            self.log.error("--device cuda: CUDA is not available")
+            raise Abort(2)
+        self.device = torch.device(args.device)
+        if args.threads:
+            torch.set_num_threads(args.threads)
+        torch.use_deterministic_algorithms(True, warn_only=True)
+        torch.backends.cudnn.benchmark = False
+        self.start_step, self.wall_s = 0, 0.0
+        self.init = None  # the warm-start checkpoint, kept in every checkpoint for provenance
+
+    def load_data(self) -> AlignedData:
+        try:
+            return AlignedData(self.args)
+        except D.DataError as e:
+            self.log.error("%s", e)
+            raise Abort(3)
+
+    # ---------------------------------------------------------------- start
+
+    def start(self, model: Pix2Pix, data: AlignedData) -> None:
+        """Resumes from the latest checkpoint (--resume) or starts fresh, from --init-from if given
+        (writing config.json), sets the LR schedule and writes the start records."""
+        args, self.model, self.data = self.args, model, data
+        spe = data.steps_per_epoch
+        if args.steps is not None:
+            const_steps = args.steps // 2
+            decay_steps = args.steps - const_steps
+        else:
+            const_steps, decay_steps = args.epochs * spe, args.epochs_decay * spe
+        ck = None
+        if args.resume:
+            ck = self._resume(self.existing[-1])
+            # The schedule stays as first planned, so the LR curve is continuous.
+            const_steps, decay_steps = ck["schedule"]["const_steps"], ck["schedule"]["decay_steps"]
+        else:
+            if args.init_from is not None:
+                self._warm_start(args.init_from)
+            (self.dir / "config.json").write_text(json.dumps(config_dict(args), indent=2) + "\n")
+        model.set_schedule(const_steps, decay_steps, ck)
+        del ck
+        self.schedule = {"const_steps": const_steps, "decay_steps": decay_steps, "steps_per_epoch": spe}
+        total_steps = const_steps + decay_steps
+        self.end_step = min(total_steps, args.max_steps) if args.max_steps is not None else total_steps
+
+        self.log.info("style %s, size %d, %d training views (%d steps/epoch), %d validation views; G %.2fM params, "
+                      "device %s, bf16 %s, threads %d; steps %d -> %d of %d",
+                      args.style, args.size, data.n, spe, len(data.val_views), model.n_params / 1e6, self.device,
+                      args.bf16, torch.get_num_threads(), self.start_step, self.end_step, total_steps)
+        self.jlog.write(type="start", step=self.start_step, end_step=self.end_step, total_steps=total_steps,
+                        data=data.info, device=str(self.device), bf16=args.bf16, threads=torch.get_num_threads(),
+                        g_params=model.n_params)
+        model.train()
+        self.steps = StepLog(self.log, self.jlog, self.start_step, self.end_step, spe, args.log_every)
+
+    def _resume(self, ck_path: Path) -> dict:
+        """Loads weights, optimiser states, the RNG, step and training time; the checkpoint (for the
+        schedule and the schedulers)."""
+        args, model = self.args, self.model
+        ck = checkpoint.read(ck_path)
+        if ck is None:
+            raise Abort(2)
+        changed = {k: (ck["config"].get(k), getattr(args, k)) for k in FIXED_ON_RESUME
+                   if ck["config"].get(k) != getattr(args, k)}
+        if changed:
+            self.log.error("--resume: these settings differ from the checkpoint (checkpoint, now): %s", changed)
+            raise Abort(2)
+        if ck["data"]["n_train"] != self.data.n:
+            self.log.warning("training set changed since the checkpoint: %d -> %d views (the LR schedule stays as "
+                             "planned)", ck["data"]["n_train"], self.data.n)
+        model.load_nets(ck)
+        model.load_optimisers(ck)
+        torch.set_rng_state(ck["rng"]["torch"])
+        if self.device.type == "cuda" and ck["rng"].get("cuda") is not None:
+            torch.cuda.set_rng_state(ck["rng"]["cuda"])
+        self.start_step, self.wall_s = ck["step"], ck["wall_s"]
+        self.init = ck.get("init")
+        self.log.info("resumed from %s at step %d", ck_path, self.start_step)
+        return ck
+
+    def _warm_start(self, src: Path) -> None:
+        """G and D from another run's checkpoint (file, or run directory: its latest); init_from.json."""
+        if src.is_dir():
+            found = checkpoint.checkpoints(src)
+            if not found:
+                self.log.error("--init-from: no checkpoint in %s", src / "checkpoints")
+                raise Abort(2)
+            src = found[-1]
+        if not src.is_file():
+            self.log.error("--init-from: %s does not exist", src)
+            raise Abort(2)
+        ck = checkpoint.read(src)
+        if ck is None:
+            raise Abort(2)
+        if ck["arch"] != self.model.arch:
+            self.log.error("--init-from: architecture differs (checkpoint %s, now %s)", ck["arch"], self.model.arch)
+            raise Abort(2)
+        self.model.load_nets(ck)
+        self.init = {"checkpoint": str(src), "step": ck["step"], "size": ck["config"]["size"],
+                     "wall_s": ck["wall_s"], "n_train": ck["data"]["n_train"],
+                     "initialised_from": ck.get("init")}  # the whole warm-start chain
+        (self.dir / "init_from.json").write_text(json.dumps(self.init, indent=2) + "\n")
+        self.log.info("initialised G and D from %s (step %d at size %s)", src, ck["step"], ck["config"]["size"])
+
+    # ---------------------------------------------------------------- steps
+
+    def log_step(self, step: int, losses: dict[str, float], t0: float, c0: float) -> None:
+        """Books step `step` (just done; begun at perf_counter t0, process_time c0); Abort(1) on a
+        non-finite loss."""
+        if not all(math.isfinite(v) for v in losses.values()):
+            self.log.error("step %d: non-finite loss %s; stopping without saving (resume from the last checkpoint)",
+                           step, losses)
+            raise Abort(1)
+        dt = time.perf_counter() - t0
+        self.wall_s += dt
+        self.steps.add(step, losses, dt, time.process_time() - c0, self.model.lr)
+
+    def validate(self, step: int) -> None:
+        """L1 and SSIM on the held-out views, with the training time so far (the log is the
+        quality-against-training-time curve), and a preview; nothing without validation views."""
+        if not self.data.val_views:
+            return
+        val_l1, val_ssim, first = self.model.validate(self.data)
+        preview(self.dir / "previews" / f"step-{step:08d}.png", *first)
+        n = len(self.data.val_views)
+        self.log.info("step %d: validation L1 %.4f, SSIM %.4f (%d held-out views, %.0f s of training)",
+                      step, val_l1, val_ssim, n, self.wall_s)
+        self.jlog.write(type="val", step=step, val_l1=round(val_l1, 6), val_ssim=round(val_ssim, 5), n=n,
+                        wall_s=round(self.wall_s, 1))
+
+    def save(self, step: int) -> Path:
+        state = checkpoint.make_state(step, self.wall_s, self.model, config_dict(self.args), self.schedule,
+                                      self.data.info, self.init)
+        return checkpoint.save(self.dir, state, self.args.keep)
+
+    def checkpoint(self, step: int) -> None:
+        self.log.info("checkpoint %s", self.save(step))
+
+    # ---------------------------------------------------------------- end
+
+    def interrupted(self, step: int, signum: int) -> int:
+        """Saves a checkpoint after a SIGINT/SIGTERM; the exit status 128 + signum."""
+        self.steps.close()
+        path = self.save(step)
+        name = signal.Signals(signum).name
+        self.log.info("%s at step %d: saved %s; continue with --resume", name, step, path)
+        self.jlog.write(type="interrupted", step=step, signal=name, checkpoint=str(path))
+        return 128 + signum
+
+    def finish(self, step: int) -> None:
+        """Validates at the last step (unless just done) and saves the final checkpoint."""
+        self.steps.close()
+        if step != self.start_step and step % self.args.val_every:
+            self.validate(step)
+        path = self.save(step)
+        self.log.info("done at step %d (%.1f s of training): %s", step, self.wall_s, path)
+        self.jlog.write(type="done", step=step, wall_s=round(self.wall_s, 2), checkpoint=str(path))
