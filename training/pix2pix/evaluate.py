@@ -35,6 +35,7 @@ from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 from tqdm import tqdm
 
 from p2p import data as D
+from p2p import fidelity as F
 from p2p.paths import DEFAULT_EVAL_DIR
 from p2p.sessions import BACKENDS, make_session
 
@@ -60,6 +61,8 @@ def parse_args(argv=None):
                     help="also measure this split (new views of a training structure, e.g. the only RNA) and "
                          "report it apart; its views may fill the contact sheet's nucleic-acid row ('' = off)")
     ap.add_argument("--out-dir", type=Path, default=None, help="default ~/.cache/prot2prot/eval/<id>")
+    ap.add_argument("--no-fidelity", dest="fidelity", action="store_false",
+                    help="skip the sharpness, element-colour, blotch and checkerboard measures (faster)")
     ap.add_argument("--backend", choices=BACKENDS, default="cpu",
                     help="the path that runs the model (the service serves on openvino-bf16 where it can)")
     ap.add_argument("--against", choices=BACKENDS, default=None,
@@ -92,8 +95,24 @@ def metrics(teacher: np.ndarray, model: np.ndarray) -> tuple[float, float]:
 def summary(rows: list[dict]) -> dict:
     if not rows:
         return {"n": 0}
-    return {"n": len(rows), "ssim": round(statistics.fmean(r["ssim"] for r in rows), 4),
-            "psnr_db": round(statistics.fmean(r["psnr_db"] for r in rows), 2)}
+    out = {"n": len(rows), "ssim": round(statistics.fmean(r["ssim"] for r in rows), 4),
+           "psnr_db": round(statistics.fmean(r["psnr_db"] for r in rows), 2)}
+    for key in ("sharpness_ratio", "checkerboard_ratio"):
+        vals = [r[key] for r in rows if r.get(key) is not None]
+        if vals:
+            out[key] = round(statistics.fmean(vals), 3)
+    if any("largest_blotch" in r for r in rows):
+        out["blotch_views"] = sum(r.get("largest_blotch", 0) > F.BLOTCH_FRACTION for r in rows)
+    sums: dict[str, list[float]] = {}
+    for r in rows:
+        for g, (total, n) in r.get("element_error", {}).items():
+            acc = sums.setdefault(g, [0.0, 0])
+            acc[0] += total
+            acc[1] += n
+    if sums:
+        out["element_colour_error"] = {g: {"mean": round(t / n, 2), "atoms": n}
+                                       for g in F.ELEMENT_GROUPS if g in sums for t, n in [sums[g]]}
+    return out
 
 
 def contact_sheet(path: Path, picks: list[tuple[str, int]], rows: list[dict], images: dict, tile: int) -> None:
@@ -189,9 +208,20 @@ def main(argv=None) -> int:
             out = D.to_image_np(sess.run(["render"], {"sketch": x})[0])
             teacher = np.asarray(tgs[i])
             ssim, psnr = metrics(teacher, out)
+            sketch = np.asarray(sks[i])
             out_rows.append({"view": v.id, "split": split, "structure": v.meta["structure"], "dist": round(v.dist, 2),
                              "bucket": v.bucket, "nucleic": D.is_nucleic(v), "ssim": round(ssim, 5),
                              "psnr_db": round(psnr, 3)})
+            if args.fidelity:
+                sharp = F.sharpness_ratio(out, teacher, sketch)
+                checker = F.checkerboard_ratio(out, teacher)
+                errs = F.atom_centre_errors(json.loads((v.dir / "scene.json").read_text()), out, teacher)
+                out_rows[-1].update({
+                    "sharpness_ratio": None if sharp is None else round(sharp, 4),
+                    "checkerboard_ratio": None if checker is None else round(checker, 4),
+                    "largest_blotch": round(F.largest_blotch(out, teacher), 5),
+                    "element_error": {g: [round(sum(e), 2), len(e)] for g, e in errs.items()},
+                })
             if other is not None:
                 alt = D.to_image_np(other.run(["render"], {"sketch": x})[0])
                 out_rows[-1][f"ssim_vs_{args.against}"] = round(metrics(alt, out)[0], 5)
@@ -248,6 +278,8 @@ def main(argv=None) -> int:
     if sizes:
         quality["onnxruntime_python_s"] = timings(sess, sizes, args.timing_runs)
         quality["timing_machine"] = {"cpus": os.cpu_count(), "intra_op_threads": args.threads or "all"}
+    worst = sorted(rows, key=lambda r: r["ssim"])[:10]
+    quality["worst_views"] = [{k: r[k] for k in ("view", "structure", "dist", "ssim")} for r in worst]
     report = {"model": model_id, "file": str(model_path), "quality": quality, "views": rows + extra_rows,
               "contact_sheet_rows": [{"why": w, "view": sheet_rows[i]["view"], "split": sheet_rows[i]["split"]}
                                      for w, i in picks]}
@@ -256,6 +288,10 @@ def main(argv=None) -> int:
     print(f"{model_id} on {args.split} ({len(rows)} views at {size}²): SSIM {quality['ssim']:.4f}, "
           f"PSNR {quality['psnr_db']:.2f} dB; " + ", ".join(
               f"{k} {v['ssim']:.3f}/{v['psnr_db']:.1f} (n={v['n']})" for k, v in quality["by_distance"].items() if v["n"]))
+    if args.fidelity:
+        print("  sharpness ratio {}, checkerboard ratio {}, blotch views {}; colour error at atom centres: {}".format(
+            quality.get("sharpness_ratio"), quality.get("checkerboard_ratio"), quality.get("blotch_views"),
+            ", ".join(f"{g} {e['mean']} (n={e['atoms']})" for g, e in quality.get("element_colour_error", {}).items())))
     print(f"wrote {out_dir / 'report.json'} and {out_dir / 'contact_sheet.png'}")
 
     if args.write_quality:
