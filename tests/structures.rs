@@ -319,3 +319,54 @@ fn damaged_files_never_panic() {
         }
     }
 }
+
+#[test]
+fn an_ensemble_whose_models_differ_in_atoms_loads_model_by_model() {
+    // NMR ensembles (e.g. PDB 1AS5) can list other atoms in each model;
+    // every frame keeps its own.
+    let text = "\
+MODEL        1
+ATOM      1  N   ALA A   1       0.000   0.000   0.000  1.00  0.00           N
+ATOM      2  CA  ALA A   1       1.458   0.000   0.000  1.00  0.00           C
+ENDMDL
+MODEL        2
+ATOM      1  N   ALA A   1       0.100   0.000   0.000  1.00  0.00           N
+ATOM      2  CA  ALA A   1       1.558   0.000   0.000  1.00  0.00           C
+ATOM      3  C   ALA A   1       2.009   1.420   0.000  1.00  0.00           C
+ENDMDL
+END
+";
+    let s = Structure::from_bytes(
+        text.as_bytes(),
+        "ens.pdb",
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(s.frames.len(), 2);
+    assert_eq!((s.frames[0].len(), s.frames[1].len()), (2, 3));
+    assert!((s.frames[1].positions[0].x - 0.1).abs() < 1e-6);
+}
+
+#[test]
+fn text_in_the_charge_columns_is_ignored() {
+    // Some tools write segment or serial text into columns 79-80.
+    let text = "\
+ATOM      1  N   ILE A  16      13.465  -9.787  -1.656  1.00 19.07      0057 N98
+ATOM      2  CA  ILE A  16      12.100  -9.500  -1.200  1.00 19.07      0057 C98
+ATOM      3  O   HOH A 100       1.000   1.000   1.000  1.00 19.07           O2-
+END
+";
+    let s = Structure::from_bytes(
+        text.as_bytes(),
+        "t.pdb",
+        &Filters {
+            waters: true,
+            ..Filters::default()
+        },
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(s.frames[0].len(), 3);
+    assert_eq!(s.frames[0].elements[0].as_str(), "N");
+}

@@ -14,7 +14,9 @@ use crate::error::StructureError;
 /// - serial numbers that overflowed ("*****") or use hybrid-36 are
 ///   renumbered (serials are not used for drawing);
 /// - a missing element (columns 77–78) is inferred from the atom name (so
-///   pdbtbx does not read an alpha carbon "CA" as calcium) and counted.
+///   pdbtbx does not read an alpha carbon "CA" as calcium) and counted;
+/// - a charge field (columns 79–80) that is not a charge ("2+", "1-") is
+///   blanked: some tools write other data there, and charges are not drawn.
 pub(super) fn sanitize_pdb(
     text: &str,
     source: &str,
@@ -91,6 +93,11 @@ fn patch_atom_record(
     }
     if rec[60..66].trim().is_empty() {
         rec.replace_range(60..66, "  0.00");
+    }
+    let charge = rec[78..80].as_bytes();
+    let is_charge = charge[0].is_ascii_digit() && matches!(charge[1], b'+' | b'-');
+    if !is_charge && !rec[78..80].trim().is_empty() {
+        rec.replace_range(78..80, "  ");
     }
     if rec[76..78].trim().is_empty() {
         if let Some(el) = infer_element(&rec[12..16], rec[17..21].trim()) {

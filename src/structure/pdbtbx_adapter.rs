@@ -43,6 +43,11 @@ pub(super) fn parse_with_pdbtbx(
                 .iter()
                 .find(|e| e.fails(pdbtbx::StrictnessLevel::Loose))
                 .or(errors.first());
+            if format == Format::Pdb
+                && first.is_some_and(|e| e.short_description() == MODELS_DIFFER)
+            {
+                return parse_models_separately(text, source);
+            }
             if first.is_some_and(|e| e.short_description() == "No Atoms") {
                 return Err(StructureError::NoAtoms {
                     source_name: source.to_string(),
@@ -57,6 +62,52 @@ pub(super) fn parse_with_pdbtbx(
             })
         }
     }
+}
+
+/// pdbtbx's refusal of a multi-model file whose models hold different atoms
+/// (NMR ensembles often do); such files load model by model instead.
+const MODELS_DIFFER: &str = "Atoms in Models not corresponding";
+
+/// Parses each MODEL … ENDMDL block of PDB text on its own and collects the
+/// models into one structure: every frame keeps its own atoms.
+fn parse_models_separately(
+    text: &str,
+    source: &str,
+) -> Result<(pdbtbx::PDB, usize), StructureError> {
+    let mut blocks: Vec<String> = Vec::new();
+    let mut current: Option<String> = None;
+    for line in text.lines() {
+        if line.starts_with("MODEL") {
+            current = Some(String::new());
+        } else if line.starts_with("ENDMDL") {
+            blocks.extend(current.take());
+        } else if let Some(block) = current.as_mut() {
+            block.push_str(line);
+            block.push('\n');
+        }
+    }
+    blocks.extend(current.take().filter(|b| !b.trim().is_empty()));
+    let mut merged: Option<pdbtbx::PDB> = None;
+    let mut warnings = 0;
+    for (k, block) in blocks.iter().enumerate() {
+        let (pdb, w) =
+            parse_with_pdbtbx(block, Format::Pdb, &format!("{source} (model {})", k + 1))?;
+        warnings += w;
+        match merged.as_mut() {
+            None => merged = Some(pdb),
+            Some(all) => {
+                for model in pdb.models() {
+                    all.add_model(model.clone());
+                }
+            }
+        }
+    }
+    merged
+        .map(|pdb| (pdb, warnings))
+        .ok_or_else(|| StructureError::NoAtoms {
+            source_name: source.to_string(),
+            detail: "no MODEL block holds atoms".into(),
+        })
 }
 
 /// Installs (once) a panic hook that stays silent for panics raised inside
