@@ -94,7 +94,7 @@ fn patch_atom_record(
     if rec[60..66].trim().is_empty() {
         rec.replace_range(60..66, "  0.00");
     }
-    let charge = rec[78..80].as_bytes();
+    let charge = &rec.as_bytes()[78..80];
     let is_charge = charge[0].is_ascii_digit() && matches!(charge[1], b'+' | b'-');
     if !is_charge && !rec[78..80].trim().is_empty() {
         rec.replace_range(78..80, "  ");
