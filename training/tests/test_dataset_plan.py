@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
+import make_dataset as M  # training/dataset, on the path by training/pytest.ini
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "dataset"))
-import make_dataset as M  # noqa: E402
 
 # sha256 of the plans of views 0..599 (train) and 0..99 (test), computed with
 # make_dataset.py as of commit 9fd0eea (the shipped models' dataset).

@@ -15,8 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_silhouette import BIN, RENDER, STRUCTURES  # noqa: E402
+from test_silhouette import BIN, RENDER, STRUCTURES
 
 SIZE = 128
 VIEWPORT = {"dist": 90, "euler": {"x": 30, "y": -20, "z": 10}}
