@@ -20,7 +20,6 @@ filter, no DoF/fog, 256 x 256.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -30,12 +29,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-HERE = Path(__file__).resolve().parent
-TRAINING = HERE.parent
-REPO = TRAINING.parent
-STRUCTURES = Path(os.environ.get("PROT2PROT_STRUCTURES", REPO.parent / "shared" / "structures"))
-BIN = Path(os.environ.get("PROT2PROT_BIN", REPO / "target" / "release" / "prot2prot"))
-RENDER = TRAINING / "teacher" / "render.py"
+from locations import BIN, RENDER, STRUCTURES
 SIZE = 256
 IOU_MIN = 0.98
 CENTROID_MAX_PX = 0.5
