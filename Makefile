@@ -12,7 +12,7 @@ TEST_MODEL := target/test-model
 
 export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
 
-.PHONY: setup build run test test-model test-training corpus dataset dataset-1024 train export lint bench clean
+.PHONY: setup system-deps build run test test-model test-training corpus dataset dataset-1024 train export lint bench clean
 
 # Python environment: the ONNX Runtime shared library (PyPI wheel) that the
 # Rust crate loads at run time, its OpenVINO EP plugin (the fast path), and
@@ -25,7 +25,15 @@ $(VENV)/.installed: requirements-ref.txt
 	test -f $(OPENVINO_LIB)
 	touch $@
 
-setup: $(VENV)/.installed
+# MP4 animations run Debian's ffmpeg (libx264); ffprobe checks them in tests.
+system-deps:
+	@command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null || { \
+	  echo "installing ffmpeg (Debian package)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get install -y --no-install-recommends ffmpeg >/dev/null || \
+	  { $$SUDO apt-get update >/dev/null && $$SUDO apt-get install -y --no-install-recommends ffmpeg >/dev/null; }; }
+
+setup: $(VENV)/.installed system-deps
 
 build: setup
 	cargo build --release --locked

@@ -107,7 +107,7 @@ paths:
                     pdb_id: {$ref: '#/components/schemas/StructureId'}
                     structure: {type: string, description: Inline PDB or mmCIF text.}
                     animation: {$ref: '#/components/schemas/AnimationSpec'}
-                    format: {enum: [apng, gif, zip], default: apng}
+                    format: {enum: [apng, gif, mp4, zip], default: apng}
                     fps: {type: integer, minimum: 1, maximum: 100, default: 12}
       responses:
         '202':
@@ -149,10 +149,11 @@ paths:
       summary: The finished animation file.
       responses:
         '200':
-          description: The file (APNG, GIF or zip of PNG frames).
+          description: The file (APNG, GIF, MP4 or zip of PNG frames).
           content:
             image/apng: {schema: {type: string}}
             image/gif: {schema: {type: string}}
+            video/mp4: {schema: {type: string}}
             application/zip: {schema: {type: string}}
         '404': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}

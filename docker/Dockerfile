@@ -20,7 +20,7 @@ RUN pip install --no-cache-dir --no-deps \
 
 FROM debian:bookworm-slim
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends ca-certificates curl \
+    && apt-get install -y --no-install-recommends ca-certificates curl ffmpeg \
     && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/target/release/prot2prot /usr/local/bin/prot2prot
 COPY --from=ort /usr/local/lib/python3.11/site-packages/onnxruntime/capi/libonnxruntime.so.1.31.1 /usr/local/lib/

@@ -27,7 +27,7 @@ struct Cli {
 enum Command {
     /// Render a structure with a trained generator and write a PNG.
     Render(RenderArgs),
-    /// Render an animation (still, rock, turntable, zoom) as APNG, GIF or a zip of PNG frames.
+    /// Render an animation (still, rock, turntable, zoom) as APNG, GIF, MP4 or a zip of PNG frames.
     Animate(Box<AnimateArgs>),
     /// Draw only the sketch (the generator's input), its simple variant and the scene JSON.
     Sketch(SketchArgs),
@@ -181,7 +181,7 @@ struct AnimateArgs {
     /// Zoom: end distance (Å).
     #[arg(long, default_value_t = animation::DEFAULT_ZOOM.1)]
     to: f32,
-    /// apng, gif or zip (of PNG frames); default from the --out extension.
+    /// apng, gif, mp4 (H.264, needs ffmpeg) or zip (of PNG frames); default from the --out extension.
     #[arg(long, value_enum)]
     format: Option<animation::encode::Format>,
     /// Frames per second.
@@ -324,9 +324,10 @@ fn animate(a: AnimateArgs) -> Result<(), Failure> {
             Some("gif") => Format::Gif,
             Some("png" | "apng") => Format::Apng,
             Some("zip") => Format::Zip,
+            Some("mp4") => Format::Mp4,
             _ => {
                 return Err(Failure::Input(format!(
-                    "{}: say --format apng|gif|zip, or end the file name in .png, .gif or .zip",
+                    "{}: say --format apng|gif|mp4|zip, or end the file name in .png, .gif, .mp4 or .zip",
                     a.out.display()
                 )));
             }

@@ -472,6 +472,36 @@ fn animate_writes_each_format_with_the_planned_frames() {
     dec.next_frame(&mut a).unwrap();
     dec.next_frame(&mut b).unwrap();
     assert_ne!(a, b, "models 0 and 5 of the ensemble render differently");
+    // Rock as MP4: H.264, yuv420p, every frame (ffprobe counts them).
+    animate(
+        &example,
+        &[
+            "--kind",
+            "rock",
+            "--frames",
+            "6",
+            "--viewport",
+            r#"{"fit":true}"#,
+        ],
+        "r.mp4",
+    );
+    let probe = std::process::Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+        ])
+        .args(["stream=codec_name,pix_fmt,nb_read_frames", "-of", "csv=p=0"])
+        .arg(dir.path().join("r.mp4"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&probe.stdout).trim(),
+        "h264,yuv420p,6"
+    );
     // Zoom as a zip of PNGs.
     let zip = animate(
         &example,
@@ -497,10 +527,10 @@ fn animate_writes_each_format_with_the_planned_frames() {
             "--style",
             "test",
             "--out",
-            "/tmp/never.mp4",
+            "/tmp/never.webm",
         ],
         3,
-        "--format apng|gif|zip",
+        "--format apng|gif|mp4|zip",
     );
     fails(
         &[

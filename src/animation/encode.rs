@@ -1,7 +1,10 @@
 //! Animation containers for a sequence of equal-size RGB frames: APNG
 //! (lossless, the `png` crate), GIF (256-colour palette per frame by
-//! NeuQuant, the `gif` crate) and the PNG frames as a zip (numbered with five
-//! digits, as the original CLI names them).
+//! NeuQuant, the `gif` crate), MP4 (H.264 yuv420p by Debian's `ffmpeg` with
+//! libx264: the encoder browsers play, maintained, from the package
+//! registry; Rust H.264 encoders are either unmaintained or ship C sources
+//! without a muxer) and the PNG frames as a zip (numbered with five digits,
+//! as the original CLI names them).
 
 use std::io::{Cursor, Write};
 
@@ -24,6 +27,8 @@ pub enum Format {
     #[default]
     Apng,
     Gif,
+    /// H.264 in MP4 (needs `ffmpeg`).
+    Mp4,
     /// The PNG frames in a zip archive.
     Zip,
 }
@@ -33,6 +38,7 @@ impl Format {
         match self {
             Format::Apng => "image/apng",
             Format::Gif => "image/gif",
+            Format::Mp4 => "video/mp4",
             Format::Zip => "application/zip",
         }
     }
@@ -41,6 +47,7 @@ impl Format {
         match self {
             Format::Apng => "png",
             Format::Gif => "gif",
+            Format::Mp4 => "mp4",
             Format::Zip => "zip",
         }
     }
@@ -72,6 +79,7 @@ pub fn encode(frames: &[RgbImage], format: Format, fps: u32) -> Result<Vec<u8>, 
     match format {
         Format::Apng => apng(frames, w, h, fps),
         Format::Gif => gif(frames, w, h, fps),
+        Format::Mp4 => mp4(frames, w, h, fps),
         Format::Zip => zip(frames),
     }
 }
@@ -116,6 +124,48 @@ fn gif(frames: &[RgbImage], w: u32, h: u32, fps: u32) -> Result<Vec<u8>, Error> 
         }
     }
     Ok(out)
+}
+
+/// The ffmpeg to run: `PROT2PROT_FFMPEG`, else `ffmpeg` on the PATH.
+fn ffmpeg() -> std::ffi::OsString {
+    std::env::var_os("PROT2PROT_FFMPEG").unwrap_or_else(|| "ffmpeg".into())
+}
+
+fn mp4(frames: &[RgbImage], w: u32, h: u32, fps: u32) -> Result<Vec<u8>, Error> {
+    let dir = tempfile::tempdir().map_err(|e| fail("MP4", e))?;
+    let out = dir.path().join("out.mp4");
+    let mut child = std::process::Command::new(ffmpeg())
+        .args(["-hide_banner", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24"])
+        .args(["-s", &format!("{w}x{h}"), "-r", &fps.to_string(), "-i", "-"])
+        // yuv420p needs even sides; CRF 18 is visually lossless for renders;
+        // faststart puts the index first so browsers play while loading.
+        .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-preset", "fast", "-crf", "18"])
+        .args(["-pix_fmt", "yuv420p", "-movflags", "+faststart", "-y"])
+        .arg(&out)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .map_err(|e| {
+            fail(
+                "MP4",
+                format!("cannot run ffmpeg ({e}); install it (Debian: apt-get install ffmpeg; `make setup` does) or set PROT2PROT_FFMPEG"),
+            )
+        })?;
+    let mut stdin = child
+        .stdin
+        .take()
+        .ok_or_else(|| fail("MP4", "ffmpeg has no stdin"))?;
+    let written = frames.iter().try_for_each(|f| stdin.write_all(f.as_raw()));
+    drop(stdin);
+    let done = child.wait_with_output().map_err(|e| fail("MP4", e))?;
+    if !done.status.success() || written.is_err() {
+        return Err(fail(
+            "MP4 (ffmpeg)",
+            String::from_utf8_lossy(&done.stderr).trim().to_string(),
+        ));
+    }
+    std::fs::read(&out).map_err(|e| fail("MP4", e))
 }
 
 /// The name of frame `k` in the zip (the original CLI's numbering).
@@ -191,6 +241,28 @@ mod tests {
         let mut png = Vec::new();
         std::io::Read::read_to_end(&mut z.by_name("frame_00001.png").unwrap(), &mut png).unwrap();
         assert_eq!(image::load_from_memory(&png).unwrap().to_rgb8(), fr[1]);
+    }
+
+    #[test]
+    fn mp4_is_h264_yuv420p_with_every_frame() {
+        let fr = frames(5);
+        let bytes = encode(&fr, Format::Mp4, 12).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.mp4");
+        std::fs::write(&path, &bytes).unwrap();
+        let probe = std::process::Command::new("ffprobe")
+            .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+            .args([
+                "-show_entries",
+                "stream=codec_name,pix_fmt,nb_read_frames,width,height",
+                "-of",
+                "csv=p=0",
+            ])
+            .arg(&path)
+            .output()
+            .expect("ffprobe runs (make setup installs ffmpeg)");
+        let out = String::from_utf8_lossy(&probe.stdout);
+        assert_eq!(out.trim(), "h264,32,24,yuv420p,5", "{out}");
     }
 
     #[test]
