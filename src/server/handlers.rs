@@ -72,13 +72,17 @@ async fn read_body(state: &Shared, body: Body) -> Result<Bytes, Problem> {
     })
 }
 
-async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptions), Problem> {
-    let ctype = req
-        .headers()
+/// The request's Content-Type, lower case ("" when absent).
+fn content_type(req: &Request) -> String {
+    req.headers()
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
         .unwrap_or("")
-        .to_ascii_lowercase();
+        .to_ascii_lowercase()
+}
+
+async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptions), Problem> {
+    let ctype = content_type(&req);
     let (parts, body) = req.into_parts();
     let bytes = read_body(state, body).await?;
     if ctype.starts_with("application/json") {
@@ -151,12 +155,7 @@ pub async fn animation_post(
     req: Request,
 ) -> Response {
     let result = async {
-        let ctype = req
-            .headers()
-            .get(header::CONTENT_TYPE)
-            .and_then(|v| v.to_str().ok())
-            .unwrap_or("")
-            .to_ascii_lowercase();
+        let ctype = content_type(&req);
         if !ctype.starts_with("application/json") {
             return Err(Problem::new(
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
