@@ -155,6 +155,7 @@ paths:
             image/gif: {schema: {type: string}}
             video/mp4: {schema: {type: string}}
             application/zip: {schema: {type: string}}
+        '400': {description: 'The job failed on its input: the problem it failed with.', $ref: '#/components/responses/Problem'}
         '404': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
         '422': {$ref: '#/components/responses/Problem'}

@@ -902,3 +902,38 @@ async fn animation_limits_are_4xx_naming_the_limit() {
     .await;
     assert!(p["detail"].as_str().unwrap().contains("kind"), "{p}");
 }
+
+#[tokio::test]
+async fn an_animation_of_an_unreadable_structure_fails_with_the_reason() {
+    let s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
+    let body = serde_json::json!({"structure": "not a structure at all", "style": "test", "size": 64,
+        "animation": {"kind": "turntable", "frames": 3}});
+    let r = c
+        .post(s.url("/v1/animations"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let st = wait_done(&c, &s, &location).await;
+    assert_eq!(st["state"], "failed", "{st}");
+    assert!(
+        st["error"].as_str().unwrap().contains("not a PDB or mmCIF"),
+        "{st}"
+    );
+    // Its result is the problem, as problem+json.
+    let p = problem(
+        c.get(s.url(&format!("{location}/result")))
+            .send()
+            .await
+            .unwrap(),
+        400,
+    )
+    .await;
+    assert!(
+        p["detail"].as_str().unwrap().contains("not a PDB or mmCIF"),
+        "{p}"
+    );
+}
