@@ -511,10 +511,18 @@ fn animate_writes_each_format_with_the_planned_frames() {
         "z.zip",
     );
     assert_eq!(
-        zip::ZipArchive::new(std::io::Cursor::new(zip))
+        zip::ZipArchive::new(std::io::Cursor::new(&zip))
             .unwrap()
             .len(),
         3
+    );
+    // Deterministic: the same animation twice is the same file.
+    let args = [
+        "--kind", "zoom", "--frames", "3", "--from", "200", "--to", "80",
+    ];
+    assert!(
+        zip == animate(&example, &args, "z2.zip"),
+        "two runs of one animation differ"
     );
     // An unknown container is refused before any work, naming the choices.
     let ex = example.to_str().unwrap();
