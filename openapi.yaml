@@ -98,6 +98,20 @@ paths:
       requestBody:
         required: true
         content:
+          multipart/form-data:
+            schema:
+              type: object
+              required: [structure]
+              properties:
+                structure:
+                  type: string
+                  contentMediaType: application/octet-stream
+                  description: PDB or mmCIF file, plain or gzip.
+                options:
+                  description: The JSON body's fields except pdb_id and structure.
+                  type: object
+            encoding:
+              options: {contentType: application/json}
           application/json:
             schema:
               allOf:

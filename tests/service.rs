@@ -937,3 +937,65 @@ async fn an_animation_of_an_unreadable_structure_fails_with_the_reason() {
         "{p}"
     );
 }
+
+#[tokio::test]
+async fn an_animation_can_be_uploaded_as_multipart() {
+    let s = Server::start(&[]).await;
+    let c = reqwest::Client::new();
+    let form = |options: &str| {
+        reqwest::multipart::Form::new()
+            .part(
+                "structure",
+                reqwest::multipart::Part::bytes(example_pdb().into_bytes()).file_name("5iy4.pdb"),
+            )
+            .text("options", options.to_string())
+    };
+    let opts = r#"{"style": "test", "size": 64, "animation": {"kind": "zoom", "frames": 3}, "format": "zip"}"#;
+    let r = c
+        .post(s.url("/v1/animations"))
+        .multipart(form(opts))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let st = wait_done(&c, &s, &location).await;
+    assert_eq!(
+        (st["state"].as_str(), st["frames_done"].as_u64()),
+        (Some("done"), Some(3)),
+        "{st}"
+    );
+    let r = c
+        .get(s.url(&format!("{location}/result")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.headers()["content-type"], "application/zip");
+    // The structure is the file part, not an options field.
+    let both = r#"{"style": "test", "pdb_id": "1abc"}"#;
+    let p = problem(
+        c.post(s.url("/v1/animations"))
+            .multipart(form(both))
+            .send()
+            .await
+            .unwrap(),
+        400,
+    )
+    .await;
+    assert!(
+        p["detail"].as_str().unwrap().contains("`structure` part"),
+        "{p}"
+    );
+    // A misspelt field is named with its path.
+    let bad = r#"{"style": "test", "animation": {"kinds": "zoom"}}"#;
+    let p = problem(
+        c.post(s.url("/v1/animations"))
+            .multipart(form(bad))
+            .send()
+            .await
+            .unwrap(),
+        422,
+    )
+    .await;
+    assert!(p["detail"].as_str().unwrap().contains("animation"), "{p}");
+}

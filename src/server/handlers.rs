@@ -81,6 +81,39 @@ fn content_type(req: &Request) -> String {
         .to_ascii_lowercase()
 }
 
+/// A multipart body's `structure` part (file name, bytes) and its optional
+/// `options` part (JSON bytes).
+async fn read_multipart(req: Request) -> Result<(String, Bytes, Option<Bytes>), Problem> {
+    let mut mp = Multipart::from_request(req, &())
+        .await
+        .map_err(|e| Problem::bad_request(format!("multipart body: {e}")))?;
+    let (mut structure, mut options) = (None, None);
+    while let Some(field) = mp
+        .next_field()
+        .await
+        .map_err(|e| Problem::bad_request(format!("multipart body: {e}")))?
+    {
+        let name = field.name().unwrap_or("").to_string();
+        let file = field.file_name().map(str::to_string);
+        let data = field
+            .bytes()
+            .await
+            .map_err(|e| Problem::bad_request(format!("multipart part {name:?}: {e}")))?;
+        match name.as_str() {
+            "structure" => structure = Some((file.unwrap_or_else(|| "structure".into()), data)),
+            "options" => options = Some(data),
+            other => {
+                return Err(Problem::bad_request(format!(
+                    "unexpected multipart part {other:?}; expected `structure` and optional `options`"
+                )));
+            }
+        }
+    }
+    let (name, bytes) =
+        structure.ok_or_else(|| Problem::bad_request("multipart body has no `structure` part"))?;
+    Ok((name, bytes, options))
+}
+
 async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptions), Problem> {
     let ctype = content_type(&req);
     let (parts, body) = req.into_parts();
@@ -103,38 +136,13 @@ async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptio
         return Ok((source, r.options));
     }
     if ctype.starts_with("multipart/form-data") {
-        let req = Request::from_parts(parts, Body::from(bytes));
-        let mut mp = Multipart::from_request(req, &())
-            .await
-            .map_err(|e| Problem::bad_request(format!("multipart body: {e}")))?;
-        let mut structure = None;
-        let mut options = RenderOptions::default();
-        while let Some(field) = mp
-            .next_field()
-            .await
-            .map_err(|e| Problem::bad_request(format!("multipart body: {e}")))?
-        {
-            let name = field.name().unwrap_or("").to_string();
-            let file = field.file_name().map(str::to_string);
-            let data = field
-                .bytes()
-                .await
-                .map_err(|e| Problem::bad_request(format!("multipart part {name:?}: {e}")))?;
-            match name.as_str() {
-                "structure" => structure = Some((file.unwrap_or_else(|| "structure".into()), data)),
-                "options" => {
-                    options = serde_json::from_slice(&data)
-                        .map_err(|e| Problem::invalid_options(format!("options part: {e}")))?
-                }
-                other => {
-                    return Err(Problem::bad_request(format!(
-                        "unexpected multipart part {other:?}; expected `structure` and optional `options`"
-                    )));
-                }
-            }
-        }
-        let (name, bytes) = structure
-            .ok_or_else(|| Problem::bad_request("multipart body has no `structure` part"))?;
+        let (name, bytes, options) =
+            read_multipart(Request::from_parts(parts, Body::from(bytes))).await?;
+        let options = match options {
+            Some(data) => serde_json::from_slice(&data)
+                .map_err(|e| Problem::invalid_options(format!("options part: {e}")))?,
+            None => RenderOptions::default(),
+        };
         return Ok((Source::Upload { name, bytes }, options));
     }
     Err(Problem::new(
@@ -148,7 +156,9 @@ async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptio
 }
 
 /// `POST /v1/animations`: JSON body (`pdb_id` or inline `structure`, the
-/// render options, `animation`, `format`, `fps`) → 202 + Location.
+/// render options, `animation`, `format`, `fps`), or multipart (a
+/// `structure` file part and those options as an `options` part) → 202 +
+/// Location.
 pub async fn animation_post(
     State(state): State<Shared>,
     axum::extract::ConnectInfo(addr): axum::extract::ConnectInfo<std::net::SocketAddr>,
@@ -156,36 +166,48 @@ pub async fn animation_post(
 ) -> Response {
     let result = async {
         let ctype = content_type(&req);
-        if !ctype.starts_with("application/json") {
+        // The error names the field (e.g. `animation.kind`).
+        let parse = |data: &[u8], what: &str| -> Result<jobs::AnimationRequest, Problem> {
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_slice(data)).map_err(|e| {
+                Problem::invalid_options(format!("{what}, field `{}`: {}", e.path(), e.inner()))
+            })
+        };
+        let (source, r) = if ctype.starts_with("multipart/form-data") {
+            let (parts, body) = req.into_parts();
+            let bytes = read_body(&state, body).await?;
+            let (name, bytes, options) = read_multipart(Request::from_parts(parts, Body::from(bytes))).await?;
+            let r = parse(options.as_deref().unwrap_or(b"{}"), "options part")?;
+            if r.pdb_id.is_some() || r.structure.is_some() {
+                return Err(Problem::bad_request(
+                    "the `structure` part is the structure: no `pdb_id` or `structure` in `options`",
+                ));
+            }
+            (Source::Upload { name, bytes }, r)
+        } else if ctype.starts_with("application/json") {
+            let bytes = read_body(&state, req.into_body()).await?;
+            let r = parse(&bytes, "JSON body")?;
+            let source = match (&r.pdb_id, &r.structure) {
+                (Some(id), None) => Source::Id(StructureId::parse(id)?),
+                (None, Some(text)) => Source::Upload {
+                    name: "structure".into(),
+                    bytes: Bytes::from(text.clone()),
+                },
+                _ => {
+                    return Err(Problem::bad_request(
+                        "give exactly one of `pdb_id` or `structure` (inline PDB/mmCIF text)",
+                    ));
+                }
+            };
+            (source, r)
+        } else {
             return Err(Problem::new(
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
                 "unsupported-media-type",
                 "Unsupported media type",
-                format!("Content-Type {ctype:?}: send application/json"),
+                format!(
+                    "Content-Type {ctype:?}: send application/json, or multipart/form-data (parts `structure`, `options`)"
+                ),
             ));
-        }
-        let bytes = read_body(&state, req.into_body()).await?;
-        // The error names the field (e.g. `animation.kind`).
-        let r: jobs::AnimationRequest =
-            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_slice(&bytes))
-                .map_err(|e| {
-                    Problem::invalid_options(format!(
-                        "JSON body, field `{}`: {}",
-                        e.path(),
-                        e.inner()
-                    ))
-                })?;
-        let source = match (&r.pdb_id, &r.structure) {
-            (Some(id), None) => Source::Id(StructureId::parse(id)?),
-            (None, Some(text)) => Source::Upload {
-                name: "structure".into(),
-                bytes: Bytes::from(text.clone()),
-            },
-            _ => {
-                return Err(Problem::bad_request(
-                    "give exactly one of `pdb_id` or `structure` (inline PDB/mmCIF text)",
-                ));
-            }
         };
         let job = jobs::submit(&state, addr.ip(), source, r)?;
         let location = format!("/v1/animations/{}", job.id);
