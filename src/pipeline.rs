@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::colorize::{self, Colorize};
 use crate::error::{Error, Result};
 use crate::generator;
-use crate::models::Registry;
+use crate::models::{LoadedModel, Registry};
 use crate::scene::Scene;
 use crate::sketch::{self, Sketch, SketchMode};
 use crate::structure::Structure;
@@ -77,6 +77,23 @@ pub struct Rendered {
 
 /// Renders one frame with the model serving the requested style and size.
 pub fn render(structure: &Structure, models: &Registry, req: &RenderRequest) -> Result<Rendered> {
+    finish(prepare(structure, models, req)?, req)
+}
+
+/// The first half of a render: the model for the request and its sketch.
+/// Split from [`finish`] so that a sequence of frames can sketch the next
+/// frame while this one runs through the generator (`animation::render`).
+pub struct Prepared<'m> {
+    model: &'m LoadedModel,
+    sketched: Sketched,
+    sketch_s: f64,
+}
+
+pub fn prepare<'m>(
+    structure: &Structure,
+    models: &'m Registry,
+    req: &RenderRequest,
+) -> Result<Prepared<'m>> {
     let model = models.find(req.style, req.size)?;
     let t0 = Instant::now();
     let sketched = sketch(
@@ -87,22 +104,32 @@ pub fn render(structure: &Structure, models: &Registry, req: &RenderRequest) -> 
         model.sketch_mode,
         req.colorize.is_some(),
     )?;
+    Ok(Prepared {
+        model,
+        sketched,
+        sketch_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The second half: generator, then colorize.
+pub fn finish(p: Prepared, req: &RenderRequest) -> Result<Rendered> {
     let t1 = Instant::now();
-    let out = model
+    let out = p
+        .model
         .generator
-        .run(generator::to_tensor(&sketched.sketch.full).view())?;
+        .run(generator::to_tensor(&p.sketched.sketch.full).view())?;
     let mut image = generator::to_image(out.view())?;
     let t2 = Instant::now();
-    if let (Some(c), Some(simple)) = (&req.colorize, &sketched.sketch.simple) {
+    if let (Some(c), Some(simple)) = (&req.colorize, &p.sketched.sketch.simple) {
         image = colorize::apply(&image, simple, c);
     }
     let t3 = Instant::now();
     Ok(Rendered {
         image,
-        sketched,
-        model_id: model.entry.id.clone(),
+        sketched: p.sketched,
+        model_id: p.model.entry.id.clone(),
         timings: Timings {
-            sketch: (t1 - t0).as_secs_f64(),
+            sketch: p.sketch_s,
             inference: (t2 - t1).as_secs_f64(),
             colorize: (t3 - t2).as_secs_f64(),
         },

@@ -195,7 +195,8 @@ impl AnimationSpec {
 }
 
 /// Renders every planned frame through the one pipeline, calling
-/// `progress(done, total)` after each.
+/// `progress(done, total)` after each. Frames overlap: the next frame is
+/// sketched on another thread while this one runs through the generator.
 pub fn render(
     structure: &Structure,
     models: &Registry,
@@ -203,16 +204,26 @@ pub fn render(
     template: &RenderRequest,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<Vec<Rendered>, Error> {
+    let request = |k: usize| RenderRequest {
+        viewport: plan[k].viewport,
+        frame: plan[k].model,
+        ..template.clone()
+    };
     let mut out = Vec::with_capacity(plan.len());
-    for (i, p) in plan.iter().enumerate() {
-        let req = RenderRequest {
-            viewport: p.viewport,
-            frame: p.model,
-            ..template.clone()
-        };
-        out.push(pipeline::render(structure, models, &req)?);
-        progress(i + 1, plan.len());
-    }
+    std::thread::scope(|scope| {
+        let mut next =
+            (!plan.is_empty()).then(|| pipeline::prepare(structure, models, &request(0)));
+        for k in 0..plan.len() {
+            let current = next.take().expect("prepared before its turn")?;
+            let ahead = (k + 1 < plan.len()).then(|| {
+                scope.spawn(move || pipeline::prepare(structure, models, &request(k + 1)))
+            });
+            out.push(pipeline::finish(current, &request(k))?);
+            next = ahead.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            progress(k + 1, plan.len());
+        }
+        Ok::<(), Error>(())
+    })?;
     Ok(out)
 }
 
