@@ -124,6 +124,12 @@ async fn metrics_text(c: &reqwest::Client, s: &Server) -> String {
         .unwrap()
 }
 
+/// The problem's `detail` names what it should.
+fn assert_detail(p: &serde_json::Value, needle: &str) {
+    let detail = p["detail"].as_str().unwrap_or_default();
+    assert!(detail.contains(needle), "{needle:?} not in {p}");
+}
+
 /// The value of the first metric line starting with `prefix`.
 fn metric(text: &str, prefix: &str) -> f64 {
     text.lines()
@@ -728,6 +734,18 @@ async fn start_animation(
         .unwrap()
 }
 
+/// Starts an animation that must be accepted; returns its Location.
+async fn submit(
+    c: &reqwest::Client,
+    s: &Server,
+    animation: serde_json::Value,
+    format: &str,
+) -> String {
+    let r = start_animation(c, s, animation, format).await;
+    assert_eq!(r.status(), 202);
+    r.headers()["location"].to_str().unwrap().to_string()
+}
+
 async fn wait_done(c: &reqwest::Client, s: &Server, location: &str) -> serde_json::Value {
     let t = Instant::now();
     loop {
@@ -754,16 +772,21 @@ async fn wait_done(c: &reqwest::Client, s: &Server, location: &str) -> serde_jso
 async fn an_animation_job_runs_reports_progress_and_serves_its_file() {
     let s = Server::start(&[]).await;
     let c = reqwest::Client::new();
-    let r = start_animation(
+    let location = submit(
         &c,
         &s,
         serde_json::json!({"kind": "turntable", "frames": 5}),
         "gif",
     )
     .await;
-    assert_eq!(r.status(), 202);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    let first: serde_json::Value = r.json().await.unwrap();
+    let first: serde_json::Value = c
+        .get(s.url(&location))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
     assert_eq!(first["frames_total"], 5);
     let st = wait_done(&c, &s, &location).await;
     assert_eq!(st["state"], "done", "{st}");
@@ -796,15 +819,13 @@ async fn an_animation_job_runs_reports_progress_and_serves_its_file() {
 async fn a_cancelled_animation_stops_and_has_no_result() {
     let s = Server::start(&["--max-jobs-per-client", "1"]).await;
     let c = reqwest::Client::new();
-    let r = start_animation(
+    let location = submit(
         &c,
         &s,
         serde_json::json!({"kind": "rock", "frames": 200}),
         "apng",
     )
     .await;
-    assert_eq!(r.status(), 202);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
     // Its result is not there before it finishes.
     let early = c
         .get(s.url(&format!("{location}/result")))
@@ -821,13 +842,7 @@ async fn a_cancelled_animation_stops_and_has_no_result() {
     )
     .await;
     let p = problem(second, 429).await;
-    assert!(
-        p["detail"]
-            .as_str()
-            .unwrap()
-            .contains("--max-jobs-per-client"),
-        "{p}"
-    );
+    assert_detail(&p, "--max-jobs-per-client");
     assert_eq!(
         c.delete(s.url(&location)).send().await.unwrap().status(),
         204
@@ -861,13 +876,7 @@ async fn animation_limits_are_4xx_naming_the_limit() {
     )
     .await;
     let p = problem(r, 422).await;
-    assert!(
-        p["detail"]
-            .as_str()
-            .unwrap()
-            .contains("--max-animation-frames"),
-        "{p}"
-    );
+    assert_detail(&p, "--max-animation-frames");
     // 64 × 64 × 30 > 100 000 pixels.
     let r = start_animation(
         &c,
@@ -888,19 +897,13 @@ async fn animation_limits_are_4xx_naming_the_limit() {
         422,
     )
     .await;
-    assert!(
-        p["detail"]
-            .as_str()
-            .unwrap()
-            .contains("--max-animation-pixels"),
-        "{p}"
-    );
+    assert_detail(&p, "--max-animation-pixels");
     let p = problem(
         start_animation(&c, &s, serde_json::json!({"kind": "spin"}), "gif").await,
         422,
     )
     .await;
-    assert!(p["detail"].as_str().unwrap().contains("kind"), "{p}");
+    assert_detail(&p, "kind");
 }
 
 #[tokio::test]
@@ -932,10 +935,7 @@ async fn an_animation_of_an_unreadable_structure_fails_with_the_reason() {
         400,
     )
     .await;
-    assert!(
-        p["detail"].as_str().unwrap().contains("not a PDB or mmCIF"),
-        "{p}"
-    );
+    assert_detail(&p, "not a PDB or mmCIF");
 }
 
 #[tokio::test]
@@ -982,10 +982,7 @@ async fn an_animation_can_be_uploaded_as_multipart() {
         400,
     )
     .await;
-    assert!(
-        p["detail"].as_str().unwrap().contains("`structure` part"),
-        "{p}"
-    );
+    assert_detail(&p, "`structure` part");
     // A misspelt field is named with its path.
     let bad = r#"{"style": "test", "animation": {"kinds": "zoom"}}"#;
     let p = problem(
@@ -997,5 +994,5 @@ async fn an_animation_can_be_uploaded_as_multipart() {
         422,
     )
     .await;
-    assert!(p["detail"].as_str().unwrap().contains("animation"), "{p}");
+    assert_detail(&p, "animation");
 }
