@@ -380,15 +380,17 @@ pub fn load_on(
     backend: Backend,
     intra_threads: usize,
 ) -> Result<(Generator, ReferenceCheck), ModelError> {
-    if entry.golden.tolerance_for(backend.precision).is_none() {
-        return Err(ModelError::Invalid {
+    // Before building a session: no tolerance, no check, no serving.
+    let tolerance = entry
+        .golden
+        .tolerance_for(backend.precision)
+        .ok_or_else(|| ModelError::Invalid {
             id: entry.id.clone(),
             message: format!(
                 "the manifest records no {} tolerance for it",
                 backend.precision_name()
             ),
-        });
-    }
+        })?;
     let generator = Generator::load(
         env,
         path,
@@ -397,7 +399,7 @@ pub fn load_on(
         backend,
         intra_threads,
     )?;
-    let reference = reference_check(dir, entry, &generator)?;
+    let reference = reference_check(dir, entry, &generator, tolerance)?;
     if !reference.passed {
         return Err(ModelError::ReferenceMismatch {
             id: entry.id.clone(),
@@ -409,11 +411,12 @@ pub fn load_on(
 }
 
 /// Runs the golden input through `generator` and compares with the golden
-/// output.
+/// output within `tolerance` (the one for the generator's precision).
 pub fn reference_check(
     dir: &Path,
     entry: &ModelEntry,
     generator: &Generator,
+    tolerance: Tolerance,
 ) -> Result<ReferenceCheck, ModelError> {
     let invalid = |message: String| ModelError::Invalid {
         id: entry.id.clone(),
@@ -442,18 +445,8 @@ pub fn reference_check(
         sum += f64::from(d);
     }
     let mean_abs_diff = (sum / got.len().max(1) as f64) as f32;
-    let backend = generator.backend;
-    let tolerance = entry
-        .golden
-        .tolerance_for(backend.precision)
-        .ok_or_else(|| {
-            invalid(format!(
-                "the manifest records no {} tolerance",
-                backend.precision_name()
-            ))
-        })?;
     Ok(ReferenceCheck {
-        backend,
+        backend: generator.backend,
         max_abs_diff,
         mean_abs_diff,
         tolerance,

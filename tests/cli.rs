@@ -526,34 +526,11 @@ fn animate_writes_each_format_with_the_planned_frames() {
     );
     // An unknown container is refused before any work, naming the choices.
     let ex = example.to_str().unwrap();
-    fails(
-        &[
-            "animate",
-            ex,
-            "--models",
-            m,
-            "--style",
-            "test",
-            "--out",
-            "/tmp/never.webm",
-        ],
-        3,
-        "--format apng|gif|mp4|zip",
-    );
-    fails(
-        &[
-            "animate",
-            ex,
-            "--models",
-            m,
-            "--style",
-            "test",
-            "--frames",
-            "0",
-            "--out",
-            "/tmp/never.gif",
-        ],
-        3,
-        "frames",
-    );
+    let refused = |extra: &[&str], needle: &str| {
+        let mut args = vec!["animate", ex, "--models", m, "--style", "test"];
+        args.extend_from_slice(extra);
+        fails(&args, 3, needle);
+    };
+    refused(&["--out", "/tmp/never.webm"], "--format apng|gif|mp4|zip");
+    refused(&["--frames", "0", "--out", "/tmp/never.gif"], "frames");
 }

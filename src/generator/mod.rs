@@ -84,9 +84,15 @@ impl Generator {
         }
         // Always name the EP's device: once the OpenVINO plugin is
         // registered, a session that names none may be placed on it.
-        let ep_name = match backend.ep {
-            backend::Ep::Openvino => OPENVINO_EP,
-            backend::Ep::Cpu => CPU_EP,
+        let (ep_name, options) = match backend.ep {
+            backend::Ep::Openvino => (
+                OPENVINO_EP,
+                vec![(
+                    format!("{OPENVINO_EP}.load_config"),
+                    backend::openvino_load_config(backend.precision, intra_threads),
+                )],
+            ),
+            backend::Ep::Cpu => (CPU_EP, Vec::new()),
         };
         let devices: Vec<_> = env
             .devices()
@@ -100,13 +106,6 @@ impl Generator {
                 "ONNX Runtime offers no CPU device for {ep_name}"
             )));
         }
-        let options = match backend.ep {
-            backend::Ep::Openvino => vec![(
-                format!("{OPENVINO_EP}.load_config"),
-                backend::openvino_load_config(backend.precision, intra_threads),
-            )],
-            backend::Ep::Cpu => Vec::new(),
-        };
         builder = builder.with_devices(devices, Some(&options)).map_err(map)?;
         let session = builder
             .commit_from_file(path)

@@ -300,11 +300,16 @@ def families(items: list[dict]) -> None:
 # ------------------------------------------------------------------ main
 
 
-def extract_listed(manifest: Path, sources: list[dict], packages: Path, out: Path) -> int:
-    """Writes every structure the manifest lists, checking each against its sha256."""
+def read_manifest(manifest: Path) -> list[dict]:
+    """The manifest's rows as dicts keyed by its header."""
     lines = manifest.read_text().splitlines()
     cols = lines[0].split("\t")
-    rows = [dict(zip(cols, ln.split("\t"))) for ln in lines[1:] if ln.strip()]
+    return [dict(zip(cols, ln.split("\t"))) for ln in lines[1:] if ln.strip()]
+
+
+def extract_listed(manifest: Path, sources: list[dict], packages: Path, out: Path) -> int:
+    """Writes every structure the manifest lists, checking each against its sha256."""
+    rows = read_manifest(manifest)
     out.mkdir(parents=True, exist_ok=True)
     wanted = {}
     for r in rows:

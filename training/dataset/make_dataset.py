@@ -32,6 +32,8 @@ import sys
 import time
 from pathlib import Path
 
+from corpus import read_manifest  # the corpus manifest's one reader (same folder)
+
 HERE = Path(__file__).resolve().parent
 TRAINING = HERE.parent
 REPO = TRAINING.parent
@@ -98,9 +100,7 @@ def read_corpus(manifest: Path, split: str) -> list[dict]:
     """Corpus structures of one split (corpus.py wrote the manifest): name, atoms, models, tags."""
     if split == "nucleic" or not manifest.is_file():
         return []
-    lines = manifest.read_text().splitlines()
-    cols = lines[0].split("\t")
-    rows = [dict(zip(cols, ln.split("\t"))) for ln in lines[1:] if ln.strip()]
+    rows = read_manifest(manifest)
     return [{"path": f"corpus/{r['name']}", "atoms": int(r["atoms"]), "models": int(r["models"]),
              "nucleic": "nucleic" in r["tags"].split(",")} for r in rows if r["split"] == split]
 
