@@ -12,7 +12,7 @@ TEST_MODEL := target/test-model
 
 export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
 
-.PHONY: setup system-deps build run test test-model test-training corpus dataset dataset-1024 train export lint bench clean
+.PHONY: setup system-deps container-deps image image-test build run test test-model test-web test-k8s test-training corpus dataset dataset-1024 train export lint bench clean
 
 # Python environment: the ONNX Runtime shared library (PyPI wheel) that the
 # Rust crate loads at run time, its OpenVINO EP plugin (the fast path), and
@@ -25,13 +25,16 @@ $(VENV)/.installed: requirements-ref.txt
 	test -f $(OPENVINO_LIB)
 	touch $@
 
-# MP4 animations run Debian's ffmpeg (libx264); ffprobe checks them in tests.
+# Debian packages: ffmpeg for MP4 animations (libx264; ffprobe checks them in
+# tests), chromium and its driver for the web page's browser tests.
+SYSTEM_PACKAGES := ffmpeg chromium chromium-driver
 system-deps:
-	@command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null || { \
-	  echo "installing ffmpeg (Debian package)"; \
+	@command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null && \
+	  command -v chromium >/dev/null && command -v chromedriver >/dev/null || { \
+	  echo "installing $(SYSTEM_PACKAGES) (Debian packages)"; \
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
-	  $$SUDO apt-get install -y --no-install-recommends ffmpeg >/dev/null || \
-	  { $$SUDO apt-get update >/dev/null && $$SUDO apt-get install -y --no-install-recommends ffmpeg >/dev/null; }; }
+	  $$SUDO apt-get install -y --no-install-recommends $(SYSTEM_PACKAGES) >/dev/null || \
+	  { $$SUDO apt-get update >/dev/null && $$SUDO apt-get install -y --no-install-recommends $(SYSTEM_PACKAGES) >/dev/null; }; }
 
 setup: $(VENV)/.installed system-deps
 
@@ -99,7 +102,42 @@ test: setup lint test-model
 	cargo test --locked --release
 	$(BIN) verify --models $(TEST_MODEL)
 	$(BIN) verify --models models
+	$(MAKE) test-web
+	$(MAKE) test-k8s
 	$(MAKE) test-training
+	$(MAKE) image-test
+
+# The web page (GET /) in headless Debian chromium, driven by selenium.
+test-web: build
+	$(VPY) -m pytest -q tests/web
+
+# deploy/k8s: kustomize renders, Kubernetes schemas, what README "Kubernetes" says.
+test-k8s: build
+	$(VPY) -m pytest -q tests/k8s
+
+# The container image (docker/Dockerfile) with podman, and its test. Where no
+# container registry is reachable, docker/local-base-images.sh first makes the
+# base images the Dockerfile names (README: Container image). docker/containers.conf
+# holds the podman settings the development machines need.
+IMAGE ?= localhost/prot2prot:dev
+export CONTAINERS_CONF ?= $(CURDIR)/docker/containers.conf
+container-deps:
+	@command -v podman >/dev/null && command -v runc >/dev/null && command -v mmdebstrap >/dev/null || { \
+	  echo "installing podman runc mmdebstrap (Debian packages)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get install -y --no-install-recommends podman runc mmdebstrap >/dev/null || \
+	  { $$SUDO apt-get update >/dev/null && $$SUDO apt-get install -y --no-install-recommends podman runc mmdebstrap >/dev/null; }; }
+
+image: container-deps
+	docker/local-base-images.sh
+	nice podman build --format docker -f docker/Dockerfile -t $(IMAGE) .
+	@# Earlier builds' untagged layers: kept a day as build cache, then dropped.
+	podman image prune -f --filter until=24h >/dev/null
+
+# Runs the image as deploy/k8s does: /readyz, a 512² render of 5IY4 through
+# the published port, an MP4 job, non-root, SIGTERM during renders exits 0.
+image-test: image
+	docker/image-test.sh $(IMAGE)
 
 # The Blender teacher: silhouette agreement with the sketch, white
 # background, determinism (training/README.md).

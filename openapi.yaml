@@ -7,12 +7,19 @@ info:
     Loads a structure (upload, inline text, or PDB/AlphaFold ID fetched from a
     configurable mirror), places the camera from a viewport, draws the
     Prot2Prot sketch, runs the trained generator for the chosen style and
-    returns a PNG. Every error is `application/problem+json` (RFC 9457).
+    returns a PNG, WebP or JPEG (`format`, or the Accept header). Every error is `application/problem+json` (RFC 9457).
   license:
     name: Apache-2.0
     identifier: Apache-2.0
 servers:
   - url: http://127.0.0.1:8080
+# Open unless the service runs with --api-keys-file: then every /v1/* request
+# needs `Authorization: Bearer <key>` (401 problem+json without one, 403 for a
+# key not on the list); probes, /metrics (unless --protect-metrics), the spec
+# and the page stay open.
+security:
+  - {}
+  - bearer: []
 paths:
   /v1/render:
     get:
@@ -35,12 +42,21 @@ paths:
         - {name: chains, in: query, schema: {type: string}, description: 'Comma-separated chain ids to keep, e.g. A,B.'}
         - {name: frame, in: query, schema: {$ref: '#/components/schemas/Frame'}}
         - {name: output, in: query, schema: {$ref: '#/components/schemas/Output'}}
+        - name: colors
+          in: query
+          description: 'Tints by selection as JSON text (see the Colors schema), e.g. [{"chains":["A"],"color":"#e41a1c"}].'
+          schema: {type: string}
+        - {name: color_by, in: query, schema: {$ref: '#/components/schemas/ColorBy'}}
+        - {name: background, in: query, schema: {$ref: '#/components/schemas/Background'}}
+        - {name: format, in: query, schema: {$ref: '#/components/schemas/Format'}}
+        - {name: quality, in: query, schema: {$ref: '#/components/schemas/Quality'}}
         - {name: If-None-Match, in: header, schema: {type: string}, description: 'An ETag from an earlier response.'}
       responses:
-        '200': {$ref: '#/components/responses/Png'}
+        '200': {$ref: '#/components/responses/Image'}
         '304': {$ref: '#/components/responses/NotModified'}
         '400': {$ref: '#/components/responses/Problem'}
         '404': {$ref: '#/components/responses/Problem'}
+        '406': {$ref: '#/components/responses/Problem'}
         '413': {$ref: '#/components/responses/Problem'}
         '422': {$ref: '#/components/responses/Problem'}
         '500': {$ref: '#/components/responses/Problem'}
@@ -62,25 +78,29 @@ paths:
                 structure:
                   type: string
                   contentMediaType: application/octet-stream
-                  description: PDB or mmCIF file, plain or gzip (format detected from content).
+                  description: PDB, mmCIF or BinaryCIF file, plain or gzip (format detected from content).
                 options:
-                  $ref: '#/components/schemas/RenderOptions'
+                  allOf:
+                    - $ref: '#/components/schemas/RenderOptions'
+                    - $ref: '#/components/schemas/ImageOptions'
             encoding:
               options: {contentType: application/json}
           application/json:
             schema:
               allOf:
                 - $ref: '#/components/schemas/RenderOptions'
+                - $ref: '#/components/schemas/ImageOptions'
                 - type: object
                   properties:
                     pdb_id: {$ref: '#/components/schemas/StructureId'}
                     structure: {type: string, description: Inline PDB or mmCIF text.}
               description: Exactly one of pdb_id or structure, plus render options.
       responses:
-        '200': {$ref: '#/components/responses/Png'}
+        '200': {$ref: '#/components/responses/Image'}
         '304': {$ref: '#/components/responses/NotModified'}
         '400': {$ref: '#/components/responses/Problem'}
         '404': {$ref: '#/components/responses/Problem'}
+        '406': {$ref: '#/components/responses/Problem'}
         '413': {$ref: '#/components/responses/Problem'}
         '415': {$ref: '#/components/responses/Problem'}
         '422': {$ref: '#/components/responses/Problem'}
@@ -106,7 +126,7 @@ paths:
                 structure:
                   type: string
                   contentMediaType: application/octet-stream
-                  description: PDB or mmCIF file, plain or gzip.
+                  description: PDB, mmCIF or BinaryCIF file, plain or gzip.
                 options:
                   description: The JSON body's fields except pdb_id and structure.
                   type: object
@@ -209,7 +229,84 @@ paths:
                               sketch_version: {type: string}
                               sha256: {type: string}
                               quality: {}
-                  colorize: {type: object}
+                  colorize: {type: object, description: 'Ranges and defaults of color_strength and color_blend, the color_by palettes (hex), the most colors entries.'}
+  /v1/atoms:
+    get:
+      operationId: atomsGet
+      summary: The atoms of one frame by ID (the web page's drag preview; a view chooser for scripts).
+      parameters:
+        - {name: pdb_id, in: query, required: true, schema: {$ref: '#/components/schemas/StructureId'}}
+        - {name: waters, in: query, schema: {type: boolean, default: false}}
+        - {name: hydrogens, in: query, schema: {type: boolean, default: true}}
+        - {name: hetero, in: query, schema: {type: boolean, default: true}}
+        - {name: chains, in: query, schema: {type: string}, description: 'Comma-separated chain ids to keep.'}
+        - {name: frame, in: query, schema: {$ref: '#/components/schemas/Frame'}}
+      responses:
+        '200': {$ref: '#/components/responses/Atoms'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '413': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+        '500': {$ref: '#/components/responses/Problem'}
+        '502': {$ref: '#/components/responses/Problem'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+    post:
+      operationId: atomsPost
+      summary: The atoms of one frame of an upload, inline text or ID (same bodies as POST /v1/render; only the atom filters and frame matter).
+      requestBody:
+        required: true
+        content:
+          multipart/form-data:
+            schema:
+              type: object
+              required: [structure]
+              properties:
+                structure: {type: string, contentMediaType: application/octet-stream}
+                options: {$ref: '#/components/schemas/RenderOptions'}
+            encoding:
+              options: {contentType: application/json}
+          application/json:
+            schema:
+              allOf:
+                - $ref: '#/components/schemas/RenderOptions'
+                - type: object
+                  properties:
+                    pdb_id: {$ref: '#/components/schemas/StructureId'}
+                    structure: {type: string, description: Inline PDB or mmCIF text.}
+      responses:
+        '200': {$ref: '#/components/responses/Atoms'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '413': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+        '500': {$ref: '#/components/responses/Problem'}
+        '502': {$ref: '#/components/responses/Problem'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /:
+    get:
+      operationId: page
+      summary: The web page (embedded; works offline). It uses only this API.
+      responses:
+        '200':
+          description: HTML.
+          content:
+            text/html: {schema: {type: string}}
+        '304': {description: The ETag in If-None-Match still matches.}
+  /web/{name}:
+    get:
+      operationId: pageAsset
+      summary: The page's script and style sheet.
+      parameters:
+        - {name: name, in: path, required: true, schema: {enum: [app.js, app.css]}}
+      responses:
+        '200':
+          description: The asset.
+          content:
+            text/javascript: {schema: {type: string}}
+            text/css: {schema: {type: string}}
+        '304': {description: The ETag in If-None-Match still matches.}
+        '404': {$ref: '#/components/responses/Problem'}
   /healthz:
     get:
       operationId: healthz
@@ -237,6 +334,10 @@ paths:
                   openvino_unavailable:
                     description: Why the OpenVINO plugin is not in use (null when it is, or when --ep cpu).
                     type: [string, 'null']
+                  degraded:
+                    description: 'Serving, with something to fix: e.g. the fetch cache cannot be written (fetches are served uncached).'
+                    type: array
+                    items: {type: string}
                   models:
                     type: array
                     items:
@@ -281,6 +382,8 @@ paths:
           content:
             application/yaml: {schema: {}}
 components:
+  securitySchemes:
+    bearer: {type: http, scheme: bearer, description: 'A key from the service''s --api-keys-file.'}
   schemas:
     AnimationSpec:
       type: object
@@ -331,14 +434,59 @@ components:
       type: string
       description: Tint colour, hex with or without '#', 6 or 3 digits; enables colorization.
       pattern: '^#?([0-9a-fA-F]{6}|[0-9a-fA-F]{3})$'
-    ColorStrength: {type: number, minimum: 0, maximum: 1, default: 0.5, description: Needs color.}
-    ColorBlend: {type: number, minimum: 0, maximum: 64, default: 8, description: 'Blur radius of the tint at 1024 px; needs color.'}
+    ColorStrength: {type: number, minimum: 0, maximum: 1, default: 0.5, description: Needs color or color_by (or is a colors entry's own).}
+    ColorBlend: {type: number, minimum: 0, maximum: 64, default: 8, description: 'Blur radius of the tint at 1024 px; needs color or color_by (or is a colors entry''s own).'}
     Frame: {type: integer, minimum: 0, default: 0, description: Model (frame) of a multi-model file.}
     Output:
       type: string
       enum: [render, sketch]
       default: render
       description: render = generator output; sketch = the generator's input image.
+    Format:
+      type: string
+      enum: [png, webp, jpeg]
+      description: 'Image format (WebP is lossless). Without it the Accept header chooses (image/png, image/webp, image/jpeg; */* and image/* give PNG; none acceptable: 406); the option wins over Accept.'
+    Quality: {type: integer, minimum: 1, maximum: 100, default: 90, description: 'JPEG quality; only with format jpeg (or Accept image/jpeg).'}
+    Background:
+      type: string
+      enum: [white, transparent]
+      default: white
+      description: 'transparent: alpha from the atoms'' anti-aliased coverage in the sketch, colour un-composited from white; chalk_shadow keeps its floor shadow as partial black. PNG or WebP only (JPEG has no alpha); renders only.'
+    ColorBy:
+      type: string
+      enum: [chain]
+      description: 'Tint each chain from the Okabe–Ito colour-blind-safe palette (#E69F00, #56B4E9, #009E73, #F0E442, #0072B2, #D55E00, #CC79A7, repeating); strength and blend from color_strength and color_blend. colors entries go over it.'
+    SelectionColor:
+      type: object
+      additionalProperties: false
+      description: One selector (chains, residues or elements) and its tint.
+      required: [color]
+      oneOf:
+        - required: [chains]
+        - required: [residues]
+        - required: [elements]
+      properties:
+        chains: {type: array, minItems: 1, items: {type: string, minLength: 1}, description: Chain ids (as the file's author chain ids).}
+        residues:
+          type: string
+          description: 'CHAIN:START-END (author numbering, inclusive; CHAIN:N for one), comma-separated for several, e.g. B:10-45,C:1-20.'
+          examples: ['B:10-45']
+        elements: {type: array, minItems: 1, items: {type: string, pattern: '^[A-Za-z]{1,2}$'}, description: 'Element symbols, e.g. ["C", "FE"].'}
+        color: {$ref: '#/components/schemas/Color'}
+        strength: {$ref: '#/components/schemas/ColorStrength'}
+        blend: {$ref: '#/components/schemas/ColorBlend'}
+    Colors:
+      type: array
+      maxItems: 32
+      description: 'Tints by selection, with the colorize formula and a mask per selection (the coverage of its atoms in the simple sketch, in front of the rest). An atom takes the last entry that selects it; entries go over color and color_by. A chain the structure does not have is a 422.'
+      items: {$ref: '#/components/schemas/SelectionColor'}
+    ImageOptions:
+      type: object
+      description: Options of single renders (not animations).
+      properties:
+        format: {$ref: '#/components/schemas/Format'}
+        quality: {$ref: '#/components/schemas/Quality'}
+        background: {$ref: '#/components/schemas/Background'}
     Viewport:
       type: object
       additionalProperties: false
@@ -380,6 +528,11 @@ components:
         chains: {type: array, items: {type: string}, description: Chain ids to keep (all when absent).}
         frame: {$ref: '#/components/schemas/Frame'}
         output: {$ref: '#/components/schemas/Output'}
+        colors:
+          oneOf:
+            - $ref: '#/components/schemas/Colors'
+            - {type: string, description: The same array as JSON text.}
+        color_by: {$ref: '#/components/schemas/ColorBy'}
     Problem:
       type: object
       required: [type, title, status, detail]
@@ -392,8 +545,8 @@ components:
     ETag: {schema: {type: string}, description: 'Strong ETag of (structure bytes, canonical options, model sha256).'}
     RetryAfter: {schema: {type: integer}, description: 'Seconds to wait before retrying.'}
   responses:
-    Png:
-      description: The rendered PNG.
+    Image:
+      description: The rendered image; Vary is Accept.
       headers:
         ETag: {$ref: '#/components/headers/ETag'}
         X-Render-Time-Ms: {schema: {type: string}, description: Wall time of this render (ms).}
@@ -404,6 +557,38 @@ components:
         X-Cache: {schema: {type: string, enum: [hit, miss]}}
       content:
         image/png: {schema: {type: string, contentMediaType: image/png}}
+        image/webp: {schema: {type: string, contentMediaType: image/webp}}
+        image/jpeg: {schema: {type: string, contentMediaType: image/jpeg}}
+    Atoms:
+      description: 'Atoms of one frame, centred on its mean (model axes, before the viewport rotation), with the camera constants of the sketch projection: pixel u = x/z·f + S/2 with f = focal_px_at_1024·S/1024, after x'' = R·x + (pan.x, −pan.y, dist) and pushing the nearest atom back to closest_z.'
+      content:
+        application/json:
+          schema:
+            type: object
+            required: [format, version, source, frames, frame, atoms, elements, radii, element, xyz, chains, centre, camera, report]
+            properties:
+              format: {const: prot2prot-atoms}
+              version: {const: 1}
+              source: {type: string}
+              frames: {type: integer}
+              frame: {type: integer}
+              atoms: {type: integer}
+              elements: {type: array, items: {type: string}, description: Distinct element symbols.}
+              radii: {type: array, items: {type: number}, description: Van der Waals radius (Å) per entry of elements.}
+              element: {type: array, items: {type: integer}, description: 'Per atom: index into elements.'}
+              xyz: {type: array, items: {type: number}, description: 'x, y, z per atom (Å, 0.01 Å steps).'}
+              chains: {type: array, items: {type: string}, description: Chain ids of the frame after the filters, in file order.}
+              centre: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: The frame's mean in file coordinates.}
+              camera:
+                type: object
+                required: [focal_px_at_1024, closest_z, default_dist, dist_range, fit_margin]
+                properties:
+                  focal_px_at_1024: {type: number}
+                  closest_z: {type: number}
+                  default_dist: {type: number}
+                  dist_range: {type: array, items: {type: number}}
+                  fit_margin: {type: number}
+              report: {type: object, description: What was read and what the filters dropped (as `prot2prot inspect`).}
     NotModified:
       description: The ETag in If-None-Match still matches.
       headers:

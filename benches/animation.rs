@@ -40,6 +40,8 @@ fn bench(c: &mut Criterion) {
             viewport: start,
             frame: 0,
             colorize: None,
+            selections: Default::default(),
+            background: Default::default(),
         };
         group.bench_function(format!("{frames}_frames_{size}_pipelined"), |b| {
             b.iter(|| render(&s, &models, &plan, &template, |_, _| {}).unwrap())

@@ -1,19 +1,23 @@
-//! PNG encoding of real renders (chalk, 5IY4 fitted, 512² and 1024²): time
-//! per setting beside the file size it gives, to choose `encode::png`'s
-//! settings. Run: `cargo bench --bench encode` (needs `make setup`).
+//! Encoding of real renders (chalk, 5IY4 fitted, 512² and 1024²): time
+//! per setting beside the file size it gives. `png` chose `encode::png`'s
+//! settings; `formats` compares the output formats (PNG, lossless WebP,
+//! JPEG at two qualities; PNG and WebP with alpha, from a transparent
+//! render). Run: `cargo bench --bench encode` (needs `make setup`).
 
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use image::ImageEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use prot2prot::alpha::Background;
+use prot2prot::encode::{self, Encoding, Format, Pixels};
 use prot2prot::generator::SessionOptions;
 use prot2prot::models::Registry;
 use prot2prot::pipeline::{self, RenderRequest};
 use prot2prot::structure::{Filters, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
 
-fn encode(img: &image::RgbImage, c: CompressionType, f: FilterType) -> Vec<u8> {
+fn png_with(img: &image::RgbImage, c: CompressionType, f: FilterType) -> Vec<u8> {
     let mut out = Vec::new();
     PngEncoder::new_with_quality(&mut out, c, f)
         .write_image(
@@ -26,15 +30,31 @@ fn encode(img: &image::RgbImage, c: CompressionType, f: FilterType) -> Vec<u8> {
     out
 }
 
-fn bench(c: &mut Criterion) {
-    let models =
-        Registry::load("models".as_ref(), &SessionOptions::default()).expect("models/ loads");
-    let s = Structure::from_path(
+fn example() -> Structure {
+    Structure::from_path(
         "../shared/structures/examples/5iy4.pdb".as_ref(),
         &Filters::default(),
         &LoadLimits::default(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+fn request(size: u32, background: Background) -> RenderRequest<'static> {
+    RenderRequest {
+        style: "chalk",
+        size,
+        viewport: Viewport::parse(r#"{"fit": true}"#).unwrap(),
+        frame: 0,
+        colorize: None,
+        selections: Default::default(),
+        background,
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let models =
+        Registry::load("models".as_ref(), &SessionOptions::default()).expect("models/ loads");
+    let s = example();
     let settings = [
         ("fast-adaptive", CompressionType::Fast, FilterType::Adaptive),
         ("fast-sub", CompressionType::Fast, FilterType::Sub),
@@ -62,24 +82,51 @@ fn bench(c: &mut Criterion) {
         .sample_size(20)
         .warm_up_time(Duration::from_millis(500));
     for size in [512, 1024] {
-        let req = RenderRequest {
-            style: "chalk",
-            size,
-            viewport: Viewport::parse(r#"{"fit": true}"#).unwrap(),
-            frame: 0,
-            colorize: None,
-        };
-        let img = pipeline::render(&s, &models, &req).unwrap().image;
+        let img = pipeline::render(&s, &models, &request(size, Background::White))
+            .unwrap()
+            .image;
         for (name, comp, filter) in settings {
-            let bytes = encode(&img, comp, filter).len();
+            let bytes = png_with(&img, comp, filter).len();
             eprintln!("png {name} {size}²: {:.0} KiB", bytes as f64 / 1024.0);
             group.bench_function(format!("{name}_{size}"), |b| {
-                b.iter(|| encode(&img, comp, filter))
+                b.iter(|| png_with(&img, comp, filter))
             });
         }
     }
     group.finish();
 }
 
-criterion_group!(benches, bench);
+fn formats(c: &mut Criterion) {
+    let models =
+        Registry::load("models".as_ref(), &SessionOptions::default()).expect("models/ loads");
+    let s = example();
+    let mut group = c.benchmark_group("formats");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500));
+    for size in [512, 1024] {
+        let opaque = pipeline::render(&s, &models, &request(size, Background::White)).unwrap();
+        let transparent =
+            pipeline::render(&s, &models, &request(size, Background::Transparent)).unwrap();
+        let cases = [
+            ("png", Pixels::Rgb(&opaque.image), Format::Png, None),
+            ("webp", Pixels::Rgb(&opaque.image), Format::Webp, None),
+            ("jpeg90", Pixels::Rgb(&opaque.image), Format::Jpeg, Some(90)),
+            ("jpeg75", Pixels::Rgb(&opaque.image), Format::Jpeg, Some(75)),
+            ("png_alpha", transparent.pixels(), Format::Png, None),
+            ("webp_alpha", transparent.pixels(), Format::Webp, None),
+        ];
+        for (name, pixels, format, quality) in cases {
+            let encoding = Encoding::new(format, quality).unwrap();
+            let bytes = encode::encode(pixels, encoding).unwrap().len();
+            eprintln!("{name} {size}²: {:.0} KiB", bytes as f64 / 1024.0);
+            group.bench_function(format!("{name}_{size}"), |b| {
+                b.iter(|| encode::encode(pixels, encoding).unwrap())
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, formats);
 criterion_main!(benches);

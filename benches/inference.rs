@@ -64,6 +64,8 @@ fn bench(c: &mut Criterion) {
                     viewport: fit,
                     frame: 0,
                     colorize: None,
+                    selections: Default::default(),
+                    background: Default::default(),
                 };
                 group.bench_function(format!("{}_{size}", m.entry.id), |b| {
                     b.iter(|| pipeline::render(&s, &models, &req).unwrap())

@@ -6,7 +6,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
 use prot2prot::pipeline;
 use prot2prot::scene::Scene;
-use prot2prot::sketch::{self, SketchMode};
+use prot2prot::selection::{ColorBy, Selections};
+use prot2prot::sketch::{self, Groups, Layers, SketchMode};
 use prot2prot::structure::{Filters, Frame, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
 
@@ -29,7 +30,10 @@ fn tiled(frame: &Frame, n: usize) -> Structure {
     );
     let step = (hi - lo).max_element();
     let side = (n as f32).cbrt().ceil() as usize;
-    let mut out = Frame::default();
+    let mut out = Frame {
+        chain_ids: frame.chain_ids.clone(),
+        ..Frame::default()
+    };
     'outer: for i in 0..side {
         for j in 0..side {
             for k in 0..side {
@@ -40,6 +44,8 @@ fn tiled(frame: &Frame, n: usize) -> Structure {
                 out.positions
                     .extend(frame.positions.iter().map(|p| *p + off));
                 out.elements.extend_from_slice(&frame.elements);
+                out.chains.extend_from_slice(&frame.chains);
+                out.residues.extend_from_slice(&frame.residues);
             }
         }
     }
@@ -54,15 +60,43 @@ fn bench(c: &mut Criterion) {
     let v = Viewport::parse(r#"{"dist": 150}"#).unwrap();
     for (name, vp) in [("5iy4_1024_dist150", &v), ("5iy4_1024_fit", &fit)] {
         c.bench_function(name, |b| {
-            b.iter(|| pipeline::sketch(&s, 0, vp, 1024, SketchMode::Precise, false).unwrap())
+            b.iter(|| {
+                pipeline::sketch(&s, 0, vp, 1024, SketchMode::Precise, &Layers::default()).unwrap()
+            })
         });
     }
     let scene = Scene::build(&s.frames[0], &fit, 1024);
     c.bench_function("5iy4_1024_draw_only", |b| {
-        b.iter(|| sketch::draw(&scene, SketchMode::Precise, false))
+        b.iter(|| sketch::draw(&scene, SketchMode::Precise, &Layers::default()))
     });
     c.bench_function("5iy4_1024_with_simple", |b| {
-        b.iter(|| sketch::draw(&scene, SketchMode::Precise, true))
+        b.iter(|| sketch::draw(&scene, SketchMode::Precise, &Layers::simple()))
+    });
+    // The transparent background's coverage, and the simple sketch with
+    // one mask per chain colour (`color_by: chain`: six chains).
+    let coverage = Layers {
+        coverage: true,
+        ..Layers::default()
+    };
+    c.bench_function("5iy4_1024_with_coverage", |b| {
+        b.iter(|| sketch::draw(&scene, SketchMode::Precise, &coverage))
+    });
+    let by_chain = Selections {
+        color_by: Some((ColorBy::Chain, 0.5, 8.0)),
+        colors: Vec::new(),
+    }
+    .resolve(&s.frames[0])
+    .unwrap()
+    .unwrap();
+    let masks = Layers {
+        groups: Some(Groups {
+            of_atom: &by_chain.of_atom,
+            count: by_chain.tints.len(),
+        }),
+        ..Layers::default()
+    };
+    c.bench_function("5iy4_1024_with_chain_masks", |b| {
+        b.iter(|| sketch::draw(&scene, SketchMode::Precise, &masks))
     });
 
     let copies = 1_000_000usize.div_ceil(s.frames[0].len());
@@ -70,7 +104,9 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("million");
     g.sample_size(10);
     g.bench_function(format!("{}_atoms_1024_fit", big.frames[0].len()), |b| {
-        b.iter(|| pipeline::sketch(&big, 0, &fit, 1024, SketchMode::Precise, false).unwrap())
+        b.iter(|| {
+            pipeline::sketch(&big, 0, &fit, 1024, SketchMode::Precise, &Layers::default()).unwrap()
+        })
     });
     g.finish();
 }

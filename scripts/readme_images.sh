@@ -1,27 +1,66 @@
 #!/usr/bin/env bash
 # Regenerate the README's images (docs/images/) from the shipped models:
-# 5IY4 in each style through the CLI (the same pipeline the service runs) and
-# the evaluation contact sheets written by evaluate.py (make export).
+# 5IY4 in each style through the CLI (the same pipeline the service runs),
+# coloured by selection, with a transparent background composited on a dark
+# and a checkered background, and the evaluation contact sheets written by
+# evaluate.py (make export).
 #
-#   scripts/readme_images.sh
+#   scripts/readme_images.sh [styles] [colors] [transparent] [eval]   (default: all)
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
 bin=target/release/prot2prot
 eval_dir="${PROT2PROT_EVAL:-$HOME/.cache/prot2prot/eval}"
 pdb=../shared/structures/examples/5iy4.pdb
+parts="${*:-styles colors transparent eval}"
 [ -x "$bin" ] || { echo "error: $bin missing (make build)" >&2; exit 1; }
 mkdir -p docs/images
-for style in simple_surf chalk chalk_shadow; do
-    "$bin" render "$pdb" --models models --style "$style" --size 512 --viewport '{"fit":true}' \
-        --out "docs/images/5iy4-$style-512.png"
-done
-"$bin" render "$pdb" --models models --style chalk --size 512 --viewport '{"fit":true}' --color '#33aa55' \
-    --out docs/images/5iy4-chalk-green-512.png
-for style in simple_surf chalk chalk_shadow; do
-    sheet="$eval_dir/$style-512-512/contact_sheet.png"
-    [ -f "$sheet" ] || { echo "error: $sheet missing (make export STYLE=$style)" >&2; exit 1; }
-    .venv/bin/python -c 'import sys; from PIL import Image; Image.open(sys.argv[1]).convert("RGB").save(sys.argv[2], quality=85, optimize=True)' \
-        "$sheet" "docs/images/eval-$style-512.jpg"
+render() { "$bin" render "$pdb" --models models --size 512 --viewport '{"fit":true}' "$@" >/dev/null; }
+for part in $parts; do
+  case "$part" in
+    styles)
+      for style in simple_surf chalk chalk_shadow; do
+          render --style "$style" --out "docs/images/5iy4-$style-512.png"
+      done
+      render --style chalk --color '#33aa55' --out docs/images/5iy4-chalk-green-512.png
+      ;;
+    colors)
+      render --style chalk --color-by chain --color-strength 1 --out docs/images/5iy4-chalk-by-chain-512.png
+      render --style chalk \
+          --colors '[{"chains": ["B", "D", "F"], "color": "#d55e00", "strength": 1}, {"residues": "A:1-120", "color": "#0072b2", "strength": 1}]' \
+          --out docs/images/5iy4-chalk-colors-512.png
+      ;;
+    transparent)
+      tmp="$(mktemp -d)"
+      for style in chalk chalk_shadow; do
+          render --style "$style" --background transparent --out "$tmp/$style.png"
+      done
+      # Dark: #1f2430; checkered: 16 px squares of #ffffff and #c8c8c8.
+      .venv/bin/python - "$tmp" <<'PY'
+import sys
+from PIL import Image
+tmp = sys.argv[1]
+for style in ("chalk", "chalk_shadow"):
+    fg = Image.open(f"{tmp}/{style}.png")
+    assert fg.mode == "RGBA", fg.mode
+    dark = Image.new("RGBA", fg.size, (0x1F, 0x24, 0x30, 255))
+    checker = Image.new("RGBA", fg.size)
+    checker.putdata([(255, 255, 255, 255) if (x // 16 + y // 16) % 2 == 0 else (200, 200, 200, 255)
+                     for y in range(fg.size[1]) for x in range(fg.size[0])])
+    for name, bg in (("dark", dark), ("checker", checker)):
+        Image.alpha_composite(bg, fg).convert("RGB").save(f"docs/images/5iy4-{style}-transparent-{name}-512.png", optimize=True)
+PY
+      rm -r "$tmp"
+      ;;
+    eval)
+      for style in simple_surf chalk chalk_shadow; do
+          sheet="$eval_dir/$style-512-512/contact_sheet.png"
+          [ -f "$sheet" ] || { echo "error: $sheet missing (make export STYLE=$style)" >&2; exit 1; }
+          .venv/bin/python -c 'import sys; from PIL import Image; Image.open(sys.argv[1]).convert("RGB").save(sys.argv[2], quality=85, optimize=True)' \
+              "$sheet" "docs/images/eval-$style-512.jpg"
+      done
+      ;;
+    *) echo "error: unknown part $part (styles, colors, transparent, eval)" >&2; exit 2 ;;
+  esac
 done
 ls -l docs/images

@@ -21,12 +21,20 @@ pub enum StructureError {
         source_name: String,
         limit_bytes: usize,
     },
-    #[error("{source_name}: not a PDB or mmCIF structure: {detail}")]
+    #[error("{source_name}: not a PDB or mmCIF structure, nor BinaryCIF: {detail}")]
     NotAStructure { source_name: String, detail: String },
     #[error("{source_name}: {message}")]
     Parse {
         source_name: String,
         message: String,
+    },
+    /// A BinaryCIF file that cannot be decoded; `at` says where (the
+    /// MessagePack document, a category, a column and its encoding step).
+    #[error("{source_name}: BinaryCIF {at}: {problem}")]
+    BinaryCif {
+        source_name: String,
+        at: String,
+        problem: BinaryCifProblem,
     },
     #[error("{source_name}: no atoms to draw: {detail}")]
     NoAtoms { source_name: String, detail: String },
@@ -54,6 +62,29 @@ pub enum StructureError {
         requested: usize,
         available: usize,
     },
+}
+
+/// What is wrong at one place of a BinaryCIF file.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum BinaryCifProblem {
+    #[error("corrupt or truncated MessagePack: {0}")]
+    MessagePack(String),
+    #[error("missing {0}")]
+    Missing(String),
+    #[error("`{field}` should be {expected}, found {found}")]
+    WrongType {
+        field: String,
+        expected: &'static str,
+        found: String,
+    },
+    #[error(
+        "unknown encoding kind {0:?}; expected ByteArray, FixedPoint, IntervalQuantization, RunLength, Delta, IntegerPacking or StringArray"
+    )]
+    UnknownEncoding(String),
+    #[error("{found} values, expected {expected}")]
+    Length { expected: usize, found: usize },
+    #[error("{0}")]
+    Invalid(String),
 }
 
 #[derive(Debug, Error, PartialEq)]

@@ -3,8 +3,9 @@
 //!
 //! Stages, one module each: [`structure`] (PDB/mmCIF input) → [`viewport`]
 //! and [`scene`] (camera; geometry in [`geometry`]) → [`sketch`] →
-//! [`generator`] (ONNX Runtime; models in [`models`]) → [`colorize`] →
-//! [`encode`]. [`pipeline`] strings them together for every caller;
+//! [`generator`] (ONNX Runtime; models in [`models`]) → [`colorize`]
+//! (selections in [`selection`]) → [`alpha`] (transparent backgrounds) →
+//! [`encode`] (PNG, WebP, JPEG). [`pipeline`] strings them together for every caller;
 //! [`animation`] plans frames and renders each through it. The HTTP
 //! service (`server`) is the default feature `server`; without it nothing
 //! here depends on an HTTP stack.
@@ -13,7 +14,9 @@
 // in the pixel code.
 #![allow(clippy::needless_range_loop)]
 
+pub mod alpha;
 pub mod animation;
+pub mod batch;
 pub mod colorize;
 pub mod encode;
 pub mod error;
@@ -22,6 +25,7 @@ pub mod geometry;
 pub mod models;
 pub mod pipeline;
 pub mod scene;
+pub mod selection;
 #[cfg(feature = "server")]
 pub mod server;
 pub mod sketch;

@@ -5,14 +5,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
+use prot2prot::alpha::Background;
 use prot2prot::animation;
 use prot2prot::colorize::Colorize;
-use prot2prot::encode;
+use prot2prot::encode::{self, Encoding, Format};
 use prot2prot::error::Error;
 use prot2prot::generator::Backend;
 use prot2prot::models::{Manifest, ModelArgs, Registry, load_on};
 use prot2prot::pipeline::{self, RenderRequest};
-use prot2prot::sketch::SketchMode;
+use prot2prot::selection::{self, ColorBy, Selections};
+use prot2prot::sketch::{Layers, SketchMode};
 use prot2prot::structure::{Filters, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
 
@@ -25,7 +27,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a structure with a trained generator and write a PNG.
+    /// Render a structure with a trained generator and write a PNG, WebP or JPEG.
     Render(RenderArgs),
     /// Render an animation (still, rock, turntable, zoom) as APNG, GIF, MP4 or a zip of PNG frames.
     Animate(Box<AnimateArgs>),
@@ -37,6 +39,8 @@ enum Command {
     Verify(ModelArgs),
     /// List the installed models.
     Models(ModelArgs),
+    /// Render a list of structures (a manifest: one job a line) into a folder; sharded, resumable.
+    Batch(Box<prot2prot::batch::BatchArgs>),
     /// Run the HTTP render service.
     #[cfg(feature = "server")]
     Serve(Box<prot2prot::server::Config>),
@@ -98,13 +102,18 @@ struct ViewArgs {
     size: u32,
 }
 
+/// A JSON flag's text: inline, or the file after '@'.
+fn inline_or_file(value: &str, what: &str) -> Result<String, Failure> {
+    match value.strip_prefix('@') {
+        Some(path) => std::fs::read_to_string(path)
+            .map_err(|e| Failure::Input(format!("{what} file {path}: {e}"))),
+        None => Ok(value.to_string()),
+    }
+}
+
 impl ViewArgs {
     fn viewport(&self) -> Result<Viewport, Failure> {
-        let text = match self.viewport.strip_prefix('@') {
-            Some(path) => std::fs::read_to_string(path)
-                .map_err(|e| Failure::Input(format!("viewport file {path}: {e}")))?,
-            None => self.viewport.clone(),
-        };
+        let text = inline_or_file(&self.viewport, "viewport")?;
         Viewport::parse(&text).map_err(|e| Failure::from(Error::from(e)))
     }
 }
@@ -117,9 +126,15 @@ struct RenderArgs {
     model: ModelArgs,
     #[command(flatten)]
     look: LookArgs,
-    /// Output PNG.
+    /// Output image; its extension picks the format: .png, .webp (lossless) or .jpg/.jpeg.
     #[arg(long, short)]
     out: PathBuf,
+    /// JPEG quality, 1–100 (default 90).
+    #[arg(long)]
+    quality: Option<u32>,
+    /// white, or transparent (alpha from the atoms' coverage; PNG or WebP).
+    #[arg(long, value_enum, default_value_t = Background::default())]
+    background: Background,
     /// Also write the sketch that was fed to the generator.
     #[arg(long)]
     sketch_out: Option<PathBuf>,
@@ -127,6 +142,7 @@ struct RenderArgs {
 
 /// Style and tint of a render.
 #[derive(Args)]
+#[command(group(clap::ArgGroup::new("tint").multiple(true).args(["color", "color_by"])))]
 struct LookArgs {
     /// Style id (see `prot2prot models`).
     #[arg(long, default_value = pipeline::DEFAULT_STYLE)]
@@ -134,12 +150,20 @@ struct LookArgs {
     /// Tint colour, hex (#33aa55 or 33aa55); enables colorization.
     #[arg(long)]
     color: Option<String>,
-    /// Colorization strength, 0–1.
-    #[arg(long, requires = "color")]
+    /// Colorization strength, 0–1 (of --color and --color-by).
+    #[arg(long, requires = "tint")]
     color_strength: Option<f32>,
-    /// Colorization blend (blur radius at 1024 px).
-    #[arg(long, requires = "color")]
+    /// Colorization blend (blur radius at 1024 px; of --color and --color-by).
+    #[arg(long, requires = "tint")]
     color_blend: Option<f32>,
+    /// Tints by selection, JSON inline or @file: an array of entries, each one of
+    /// "chains": ["A"], "residues": "B:10-45" or "elements": ["C"], plus "color" and optional
+    /// "strength" and "blend"; later entries over earlier ones, all over --color.
+    #[arg(long)]
+    colors: Option<String>,
+    /// Colour each chain from a colour-blind-safe palette (Okabe–Ito); --colors go over it.
+    #[arg(long, value_enum)]
+    color_by: Option<ColorBy>,
 }
 
 impl LookArgs {
@@ -149,6 +173,25 @@ impl LookArgs {
             .as_deref()
             .map(|c| Colorize::new(c, self.color_strength, self.color_blend))
             .transpose()?)
+    }
+
+    fn selections(&self) -> Result<Selections, Failure> {
+        let colors = match &self.colors {
+            Some(v) => {
+                let text = inline_or_file(v, "--colors")?;
+                let value = serde_json::from_str(&text)
+                    .map_err(|e| Failure::Input(format!("--colors is not valid JSON: {e}")))?;
+                selection::parse_colors(&value)?
+            }
+            None => Vec::new(),
+        };
+        Ok(Selections {
+            color_by: self
+                .color_by
+                .map(|by| selection::color_by(by, self.color_strength, self.color_blend))
+                .transpose()?,
+            colors,
+        })
     }
 }
 
@@ -239,6 +282,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => inspect(a),
         Command::Verify(a) => verify(a),
         Command::Models(a) => list_models(a),
+        Command::Batch(a) => batch(&a),
         #[cfg(feature = "server")]
         Command::Serve(c) => serve(*c),
     };
@@ -277,10 +321,37 @@ fn load_registry(a: &ModelArgs) -> Result<Registry, Failure> {
     Ok(r)
 }
 
+/// The output format from the file name, with the flags that go with it.
+fn output_encoding(
+    out: &Path,
+    quality: Option<u32>,
+    background: Background,
+) -> Result<Encoding, Failure> {
+    let format = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .and_then(Format::from_extension)
+        .ok_or_else(|| {
+            Failure::Input(format!(
+                "{}: end the file name in .png, .webp, .jpg or .jpeg (the format follows it)",
+                out.display()
+            ))
+        })?;
+    if background == Background::Transparent && !format.has_alpha() {
+        return Err(Failure::Input(format!(
+            "{}: JPEG has no alpha channel; --background transparent needs .png or .webp",
+            out.display()
+        )));
+    }
+    Ok(Encoding::new(format, quality)?)
+}
+
 fn render(a: RenderArgs) -> Result<(), Failure> {
     let t0 = Instant::now();
+    let encoding = output_encoding(&a.out, a.quality, a.background)?;
     let (structure, viewport) = load_input(&a.input)?;
     let colorize = a.look.colorize()?;
+    let selections = a.look.selections()?;
     let t_load = t0.elapsed();
     let registry = load_registry(&a.model)?;
     for r in &registry.refused {
@@ -292,9 +363,11 @@ fn render(a: RenderArgs) -> Result<(), Failure> {
         viewport,
         frame: a.input.frame,
         colorize,
+        selections,
+        background: a.background,
     };
     let out = pipeline::render(&structure, &registry, &req)?;
-    write_png(&a.out, &out.image)?;
+    write(&a.out, &encode::encode(out.pixels(), encoding)?)?;
     if let Some(p) = &a.sketch_out {
         write_png(p, &out.sketched.sketch.full)?;
     }
@@ -351,6 +424,8 @@ fn animate(a: AnimateArgs) -> Result<(), Failure> {
         viewport: start,
         frame: 0,
         colorize: a.look.colorize()?,
+        selections: a.look.selections()?,
+        background: Background::White,
     };
     let t = Instant::now();
     // A progress bar on a terminal; nothing when stderr is not one.
@@ -383,13 +458,17 @@ fn animate(a: AnimateArgs) -> Result<(), Failure> {
 fn sketch(a: SketchArgs) -> Result<(), Failure> {
     let (structure, viewport) = load_input(&a.input)?;
     let mode = a.mode;
+    let layers = Layers {
+        simple: a.simple_out.is_some(),
+        ..Layers::default()
+    };
     let s = pipeline::sketch(
         &structure,
         a.input.frame,
         &viewport,
         a.input.view.size,
         mode,
-        a.simple_out.is_some(),
+        &layers,
     )?;
     write_png(&a.out, &s.sketch.full)?;
     if let (Some(p), Some(img)) = (&a.simple_out, &s.sketch.simple) {
@@ -502,6 +581,16 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+fn batch(a: &prot2prot::batch::BatchArgs) -> Result<(), Failure> {
+    use prot2prot::batch::BatchError;
+    let summary = prot2prot::batch::run(a).map_err(|e| match e {
+        BatchError::Manifest(m) => Failure::Input(m),
+        BatchError::Model(m) => Failure::Model(m),
+        BatchError::Output(m) => Failure::Other(m),
+    })?;
+    summary.error().map_or(Ok(()), |m| Err(Failure::Other(m)))
 }
 
 #[cfg(feature = "server")]

@@ -4,15 +4,18 @@
 
 use std::time::Instant;
 
-use image::RgbImage;
+use image::{RgbImage, RgbaImage};
 use serde::Serialize;
 
-use crate::colorize::{self, Colorize};
+use crate::alpha::{self, Background};
+use crate::colorize::{self, Colorize, Mask};
+use crate::encode::Pixels;
 use crate::error::{Error, Result};
 use crate::generator;
 use crate::models::{LoadedModel, Registry};
 use crate::scene::Scene;
-use crate::sketch::{self, Sketch, SketchMode};
+use crate::selection::Selections;
+use crate::sketch::{self, Groups, Layers, Sketch, SketchMode};
 use crate::structure::Structure;
 use crate::viewport::Viewport;
 
@@ -35,14 +38,15 @@ pub struct Sketched {
     pub sketch: Sketch,
 }
 
-/// Places the camera and draws the sketch of one frame.
+/// Places the camera and draws the sketch of one frame, with the layers
+/// asked for.
 pub fn sketch(
     structure: &Structure,
     frame: usize,
     viewport: &Viewport,
     size: u32,
     mode: SketchMode,
-    simple: bool,
+    layers: &Layers,
 ) -> Result<Sketched> {
     if !SKETCH_SIZES.contains(&size) {
         return Err(Error::Options {
@@ -55,7 +59,7 @@ pub fn sketch(
         });
     }
     let scene = Scene::build(structure.frame(frame)?, viewport, size);
-    let sketch = sketch::draw(&scene, mode, simple);
+    let sketch = sketch::draw(&scene, mode, layers);
     Ok(Sketched { scene, sketch })
 }
 
@@ -65,14 +69,31 @@ pub struct RenderRequest<'a> {
     pub size: u32,
     pub viewport: Viewport,
     pub frame: usize,
+    /// Whole-molecule tint (first).
     pub colorize: Option<Colorize>,
+    /// Tints by selection (over the whole-molecule one).
+    pub selections: Selections,
+    pub background: Background,
 }
 
 pub struct Rendered {
+    /// The render over the generator's white (tinted).
     pub image: RgbImage,
+    /// With `Background::Transparent`: the render with alpha.
+    pub transparent: Option<RgbaImage>,
     pub sketched: Sketched,
     pub model_id: String,
     pub timings: Timings,
+}
+
+impl Rendered {
+    /// What to encode: the transparent image when there is one.
+    pub fn pixels(&self) -> Pixels<'_> {
+        match &self.transparent {
+            Some(rgba) => Pixels::Rgba(rgba),
+            None => Pixels::Rgb(&self.image),
+        }
+    }
 }
 
 /// Renders one frame with the model serving the requested style and size.
@@ -86,6 +107,8 @@ pub fn render(structure: &Structure, models: &Registry, req: &RenderRequest) -> 
 pub struct Prepared<'m> {
     model: &'m LoadedModel,
     sketched: Sketched,
+    /// The tint of each selection group (`Sketch::masks`, in order).
+    group_tints: Vec<Colorize>,
     sketch_s: f64,
 }
 
@@ -96,22 +119,33 @@ pub fn prepare<'m>(
 ) -> Result<Prepared<'m>> {
     let model = models.find(req.style, req.size)?;
     let t0 = Instant::now();
+    let groups = req.selections.resolve(structure.frame(req.frame)?)?;
+    let layers = Layers {
+        simple: req.colorize.is_some(),
+        coverage: req.background == Background::Transparent,
+        groups: groups.as_ref().map(|g| Groups {
+            of_atom: &g.of_atom,
+            count: g.tints.len(),
+        }),
+    };
     let sketched = sketch(
         structure,
         req.frame,
         &req.viewport,
         req.size,
         model.sketch_mode,
-        req.colorize.is_some(),
+        &layers,
     )?;
     Ok(Prepared {
         model,
         sketched,
+        group_tints: groups.map(|g| g.tints).unwrap_or_default(),
         sketch_s: t0.elapsed().as_secs_f64(),
     })
 }
 
-/// The second half: generator, then colorize.
+/// The second half: generator, colorize (the whole molecule, then each
+/// selection), then the transparent cut-out.
 pub fn finish(p: Prepared, req: &RenderRequest) -> Result<Rendered> {
     let t1 = Instant::now();
     let out = p
@@ -120,12 +154,27 @@ pub fn finish(p: Prepared, req: &RenderRequest) -> Result<Rendered> {
         .run(generator::to_tensor(&p.sketched.sketch.full).view())?;
     let mut image = generator::to_image(out.view())?;
     let t2 = Instant::now();
-    if let (Some(c), Some(simple)) = (&req.colorize, &p.sketched.sketch.simple) {
-        image = colorize::apply(&image, simple, c);
+    let sketch = &p.sketched.sketch;
+    if let Some(simple) = &sketch.simple {
+        let tints: Vec<(Mask, Colorize)> = req
+            .colorize
+            .map(|c| (Mask::Molecule, c))
+            .into_iter()
+            .chain(sketch.masks.iter().map(Mask::Selection).zip(p.group_tints))
+            .collect();
+        image = colorize::apply_all(&image, simple, &tints);
     }
     let t3 = Instant::now();
+    let transparent = sketch.coverage.as_ref().map(|coverage| {
+        alpha::cut_out(
+            &image,
+            coverage,
+            alpha::casts_floor_shadow(&p.model.entry.style),
+        )
+    });
     Ok(Rendered {
         image,
+        transparent,
         sketched: p.sketched,
         model_id: p.model.entry.id.clone(),
         timings: Timings {

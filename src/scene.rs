@@ -17,6 +17,8 @@ pub struct SceneAtom {
     pub radius: f32,
     pub element: Element,
     pub class: ElementClass,
+    /// Index of the atom in its frame (selections refer to frame atoms).
+    pub index: u32,
 }
 
 #[derive(Clone, Debug)]
@@ -72,13 +74,15 @@ impl Scene {
             .positions
             .iter()
             .zip(&frame.elements)
-            .map(|(p, e)| {
+            .enumerate()
+            .map(|(i, (p, e))| {
                 let (class, radius) = lookup.get(*e);
                 SceneAtom {
                     pos: viewport.rotation * (*p - centre),
                     radius,
                     element: *e,
                     class,
+                    index: i as u32,
                 }
             })
             .collect();
@@ -166,10 +170,11 @@ mod tests {
     use super::*;
 
     fn frame(points: &[[f32; 3]]) -> Frame {
-        Frame {
-            positions: points.iter().map(|p| Vec3::from_array(*p)).collect(),
-            elements: points.iter().map(|_| Element::new("C").unwrap()).collect(),
+        let mut f = Frame::default();
+        for p in points {
+            f.push(Vec3::from_array(*p), Element::new("C").unwrap(), "A", 1);
         }
+        f
     }
 
     #[test]

@@ -534,3 +534,188 @@ fn animate_writes_each_format_with_the_planned_frames() {
     refused(&["--out", "/tmp/never.webm"], "--format apng|gif|mp4|zip");
     refused(&["--frames", "0", "--out", "/tmp/never.gif"], "frames");
 }
+
+/// `render` of 5IY4 with the test model at 128 px into `out`, plus `extra`.
+fn render_to(out: &std::path::Path, extra: &[&str]) -> Output {
+    let models = common::test_models();
+    let example = common::structure("examples/5iy4.pdb");
+    let mut args = vec![
+        "render",
+        example.to_str().unwrap(),
+        "--models",
+        models.to_str().unwrap(),
+        "--style",
+        "test",
+        "--size",
+        "128",
+        "--viewport",
+        r#"{"dist": 200}"#,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+#[test]
+fn render_writes_the_format_of_its_file_name_with_quality_and_background() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    for (name, extra, format) in [
+        ("r.png", &[][..], image::ImageFormat::Png),
+        ("r.webp", &[][..], image::ImageFormat::WebP),
+        ("r.jpg", &["--quality", "40"][..], image::ImageFormat::Jpeg),
+        ("r.JPEG", &[][..], image::ImageFormat::Jpeg),
+    ] {
+        let o = render_to(&path(name), extra);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let bytes = std::fs::read(path(name)).unwrap();
+        assert_eq!(image::guess_format(&bytes).unwrap(), format, "{name}");
+    }
+    // Lossless: WebP and PNG hold the same pixels; quality 40 is smaller
+    // than the default 90.
+    let png = image::open(path("r.png")).unwrap().to_rgb8();
+    assert_eq!(image::open(path("r.webp")).unwrap().to_rgb8(), png);
+    let size = |n: &str| std::fs::metadata(path(n)).unwrap().len();
+    assert!(size("r.jpg") < size("r.JPEG"));
+    // Transparent: RGBA whose alpha is the sketch's coverage.
+    let o = render_to(&path("t.png"), &["--background", "transparent"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = image::open(path("t.png")).unwrap();
+    assert!(t.color().has_alpha());
+    let s = prot2prot::structure::Structure::from_path(
+        &common::structure("examples/5iy4.pdb"),
+        &Default::default(),
+        &Default::default(),
+    )
+    .unwrap();
+    let v = prot2prot::viewport::Viewport::parse(r#"{"dist": 200}"#).unwrap();
+    let layers = prot2prot::sketch::Layers {
+        coverage: true,
+        ..Default::default()
+    };
+    let coverage = prot2prot::pipeline::sketch(
+        &s,
+        0,
+        &v,
+        128,
+        prot2prot::sketch::SketchMode::Precise,
+        &layers,
+    )
+    .unwrap()
+    .sketch
+    .coverage
+    .unwrap();
+    let alpha: Vec<u8> = t.to_rgba8().pixels().map(|p| p.0[3]).collect();
+    assert_eq!(alpha, coverage.into_raw());
+    // Refusals name the fix, before any model loads (exit code 3).
+    let fails_with = |name: &str, extra: &[&str], needle: &str| {
+        let o = render_to(&path(name), extra);
+        assert_eq!(o.status.code(), Some(3), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{name}: {}", stderr(&o));
+        assert!(!path(name).exists());
+    };
+    fails_with(
+        "r.gif",
+        &[],
+        "end the file name in .png, .webp, .jpg or .jpeg",
+    );
+    fails_with("q.png", &["--quality", "80"], "applies to JPEG only");
+    fails_with("q.jpg", &["--quality", "101"], "between 1 and 100");
+    fails_with(
+        "t.jpg",
+        &["--background", "transparent"],
+        "JPEG has no alpha channel",
+    );
+}
+
+#[test]
+fn render_colours_by_selection_and_by_chain() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    let plain = render_to(&path("plain.png"), &[]);
+    assert!(plain.status.success(), "{}", stderr(&plain));
+    let colors = r##"[{"chains": ["A"], "color": "#ff0000", "strength": 1}, {"residues": "B:323-330", "color": "#00f"}]"##;
+    let file = path("colors.json");
+    std::fs::write(&file, colors).unwrap();
+    let at_file = format!("@{}", file.display());
+    for (name, extra) in [
+        ("inline.png", vec!["--colors", colors]),
+        ("file.png", vec!["--colors", at_file.as_str()]),
+        (
+            "chains.png",
+            vec!["--color-by", "chain", "--color-strength", "0.8"],
+        ),
+    ] {
+        let o = render_to(&path(name), &extra);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert_ne!(
+            image::open(path(name)).unwrap().to_rgb8(),
+            image::open(path("plain.png")).unwrap().to_rgb8(),
+            "{name} is tinted"
+        );
+    }
+    assert_eq!(
+        std::fs::read(path("inline.png")).unwrap(),
+        std::fs::read(path("file.png")).unwrap()
+    );
+    let fails_with = |extra: &[&str], code: i32, needle: &str| {
+        let o = render_to(&path("bad.png"), extra);
+        assert_eq!(o.status.code(), Some(code), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{extra:?}: {}", stderr(&o));
+    };
+    fails_with(
+        &[
+            "--colors",
+            r##"[{"chains": ["A"], "color": "#fff"}, {"residues": "B10", "color": "#fff"}]"##,
+        ],
+        3,
+        r#"colors[1].residues: expected CHAIN:START-END, got "B10""#,
+    );
+    fails_with(
+        &["--colors", r##"[{"chains": ["Q"], "color": "#fff"}]"##],
+        3,
+        r#"chain "Q" is not among"#,
+    );
+    fails_with(&["--colors", "[{"], 3, "--colors is not valid JSON");
+    // A strength needs something to tint with (clap: usage, exit code 2).
+    fails_with(&["--color-strength", "0.5"], 2, "--color");
+}
+
+#[test]
+fn binary_cif_inspects_and_renders_like_its_mmcif() {
+    let bcif = common::root().join("tests/data/1bd2.bcif");
+    let cif = common::structure("train/1bd2.cif.gz");
+    let inspect = |p: &std::path::Path| {
+        let o = run(&["inspect", p.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let (b, c) = (inspect(&bcif), inspect(&cif));
+    assert_eq!(b["format"], "bcif");
+    assert_eq!(c["format"], "mmcif");
+    assert_eq!(b["frame0"], c["frame0"]);
+    assert_eq!(b["atoms_read"], c["atoms_read"]);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.png");
+    let models = common::test_models();
+    let o = run(&[
+        "render",
+        bcif.to_str().unwrap(),
+        "--models",
+        models.to_str().unwrap(),
+        "--style",
+        "test",
+        "--size",
+        "256",
+        "--viewport",
+        r#"{"fit": true}"#,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        image::open(&out).unwrap().to_rgb8().dimensions(),
+        (256, 256)
+    );
+}

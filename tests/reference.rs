@@ -27,7 +27,7 @@ fn sketch_5iy4(dir: &std::path::Path) -> (Array4<f32>, std::path::PathBuf, std::
     )
     .unwrap();
     let v = Viewport::parse(r#"{"euler": {"x": 35, "y": -20, "z": 10}, "fit": true}"#).unwrap();
-    let sk = pipeline::sketch(&s, 0, &v, 256, SketchMode::Precise, false).unwrap();
+    let sk = pipeline::sketch(&s, 0, &v, 256, SketchMode::Precise, &Default::default()).unwrap();
     let input = generator::to_tensor(&sk.sketch.full);
     let (in_npy, sketch_png) = (dir.join("in.npy"), dir.join("sketch.png"));
     ndarray_npy::write_npy(&in_npy, &input).unwrap();

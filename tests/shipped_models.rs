@@ -56,6 +56,8 @@ fn renders_have_a_white_background_and_a_darker_molecule() {
             viewport: vp,
             frame: 0,
             colorize: None,
+            selections: Default::default(),
+            background: Default::default(),
         };
         let out = pipeline::render(&s, &models, &req).unwrap();
         let mask = &out.sketched.sketch.full;

@@ -370,3 +370,157 @@ END
     assert_eq!(s.frames[0].len(), 3);
     assert_eq!(s.frames[0].elements[0].as_str(), "N");
 }
+
+/// BinaryCIF files made by tests/data/make_bcif.py (biotite's encoders)
+/// from the mmCIF in ../shared/structures named beside them.
+const BINARY_CIF: [(&str, &str); 4] = [
+    ("1bd2.bcif", "train/1bd2.cif.gz"),
+    ("3kpr.bcif.gz", "train/3kpr.cif.gz"),
+    ("5pti.bcif", "train/5pti.cif.gz"),
+    (
+        "multimodel_warning.bcif.gz",
+        "edge/multimodel_warning.cif.gz",
+    ),
+];
+
+fn bcif_path(name: &str) -> std::path::PathBuf {
+    common::root().join("tests/data").join(name)
+}
+
+/// Asserts that two loads of one entry hold the same atoms.
+fn assert_same_structure(b: &Structure, c: &Structure, what: &str) {
+    assert_eq!(b.frames.len(), c.frames.len(), "{what}: frames");
+    for (k, (fb, fc)) in b.frames.iter().zip(&c.frames).enumerate() {
+        assert_eq!(fb.len(), fc.len(), "{what}: frame {k} atoms");
+        assert_eq!(fb.elements, fc.elements, "{what}: frame {k} elements");
+        assert_eq!(fb.residues, fc.residues, "{what}: frame {k} residues");
+        let chains = |f: &prot2prot::structure::Frame| {
+            (0..f.len())
+                .map(|i| f.chain_id(i).to_string())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(chains(fb), chains(fc), "{what}: frame {k} chains");
+        // The writer's FixedPoint factor for coordinates is 1000, the
+        // precision of the mmCIF text.
+        let worst = fb
+            .positions
+            .iter()
+            .zip(&fc.positions)
+            .map(|(p, q)| (*p - *q).abs().max_element())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst <= 0.5e-3,
+            "{what}: frame {k} positions differ by {worst} Å"
+        );
+    }
+    let counts = |s: &Structure| {
+        let r = &s.report;
+        [
+            r.atoms_read,
+            r.atoms_kept,
+            r.waters_dropped,
+            r.hydrogens_dropped,
+            r.hetero_dropped,
+            r.chain_filtered,
+            r.altloc_dropped,
+            r.warnings,
+        ]
+    };
+    assert_eq!(counts(b), counts(c), "{what}: load reports");
+}
+
+#[test]
+fn binary_cif_gives_the_structure_of_its_mmcif() {
+    use prot2prot::structure::Format;
+    for (bcif, cif) in BINARY_CIF {
+        let all = Filters {
+            waters: true,
+            ..Filters::default()
+        };
+        let c = load(cif, &all).unwrap();
+        // Filters act alike too: one chain, no hetero groups, no waters.
+        let one_chain = Filters {
+            chains: Some(vec![c.frames[0].chain_id(0).to_string()]),
+            hetero: false,
+            ..Filters::default()
+        };
+        for filters in [all, Filters::default(), one_chain] {
+            let b = Structure::from_path(&bcif_path(bcif), &filters, &LoadLimits::default())
+                .unwrap_or_else(|e| panic!("{e}"));
+            let c = load(cif, &filters).unwrap();
+            assert_eq!((b.format, c.format), (Format::Bcif, Format::Mmcif));
+            assert_same_structure(&b, &c, &format!("{bcif} with {filters:?}"));
+        }
+    }
+    let ensemble = Structure::from_path(
+        &bcif_path("multimodel_warning.bcif.gz"),
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    assert_eq!(ensemble.frames.len(), 2);
+    assert_ne!(ensemble.frames[0].len(), ensemble.frames[1].len());
+    // 5PTI has alternate locations: one conformer is kept, as for mmCIF.
+    let pti = Structure::from_path(
+        &bcif_path("5pti.bcif"),
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    assert!(pti.report.altloc_dropped > 0);
+}
+
+#[test]
+fn binary_cif_is_recognized_by_content_not_name() {
+    let data = std::fs::read(bcif_path("1bd2.bcif")).unwrap();
+    let s = bytes(&data, "upload.pdb").unwrap();
+    assert_eq!(s.format, prot2prot::structure::Format::Bcif);
+    assert!(prot2prot::structure::is_binary_cif(&data));
+    // gzip around BinaryCIF, under any name.
+    let gz = std::fs::read(bcif_path("3kpr.bcif.gz")).unwrap();
+    assert_eq!(
+        bytes(&gz, "x").unwrap().format,
+        prot2prot::structure::Format::Bcif
+    );
+    let e = bytes(&gz[..gz.len() / 2], "cut.bcif.gz").unwrap_err();
+    assert!(matches!(e, StructureError::Compression { .. }), "{e}");
+}
+
+/// Truncations and damaged bytes anywhere in a BinaryCIF file give a
+/// structure or a typed error, never a panic; a truncated file is always
+/// an error, named as corrupt MessagePack once it is recognizable.
+#[test]
+fn damaged_binary_cif_never_panics() {
+    use prot2prot::error::BinaryCifProblem;
+    let data = std::fs::read(bcif_path("5pti.bcif")).unwrap();
+    let n = data.len();
+    let header = b"\x83\xaadataBlocks".len();
+    for k in 0..400 {
+        let cut = if k < 40 { k } else { n * k / 400 };
+        let e = bytes(&data[..cut], "cut.bcif").unwrap_err();
+        if cut >= header {
+            assert!(
+                matches!(
+                    &e,
+                    StructureError::BinaryCif {
+                        problem: BinaryCifProblem::MessagePack(_),
+                        ..
+                    }
+                ),
+                "cut at {cut}: {e}"
+            );
+        } else {
+            assert!(
+                matches!(e, StructureError::NotAStructure { .. }),
+                "cut at {cut}: {e}"
+            );
+        }
+        assert!(e.to_string().starts_with("cut.bcif: "), "{e}");
+        let mut bad = data.clone();
+        for j in 0..8 {
+            let at = (cut + j * 7919) % n;
+            bad[at] = [0x00, 0xff, 0x7f, 0x80, 0xc1, 0xdb, 0x01, b'?'][j];
+        }
+        let _ = bytes(&bad, "bad.bcif");
+    }
+}

@@ -11,6 +11,7 @@ pub mod encode;
 use glam::Mat3;
 use serde::{Deserialize, Serialize};
 
+use crate::alpha::Background;
 use crate::error::Error;
 use crate::models::Registry;
 use crate::pipeline::{self, RenderRequest, Rendered};
@@ -194,6 +195,18 @@ impl AnimationSpec {
     }
 }
 
+/// Animations are opaque: their encoders (GIF, MP4, …) take the render
+/// over white.
+pub fn refuse_transparent(background: Background) -> Result<(), Error> {
+    match background {
+        Background::White => Ok(()),
+        Background::Transparent => Err(Error::Options {
+            option: "background",
+            message: "animations have a white background; transparent is for single renders".into(),
+        }),
+    }
+}
+
 /// Renders every planned frame through the one pipeline, calling
 /// `progress(done, total)` after each. Frames overlap: the next frame is
 /// sketched on another thread while this one runs through the generator.
@@ -204,6 +217,7 @@ pub fn render(
     template: &RenderRequest,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<Vec<Rendered>, Error> {
+    refuse_transparent(template.background)?;
     let request = |k: usize| RenderRequest {
         viewport: plan[k].viewport,
         frame: plan[k].model,

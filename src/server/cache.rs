@@ -16,13 +16,7 @@ pub trait Weigh {
 
 impl Weigh for Arc<Structure> {
     fn bytes(&self) -> usize {
-        let per_atom =
-            std::mem::size_of::<glam::Vec3>() + std::mem::size_of::<crate::structure::Element>();
-        self.frames
-            .iter()
-            .map(|f| f.len() * per_atom)
-            .sum::<usize>()
-            + 1024
+        self.frames.iter().map(|f| f.bytes()).sum::<usize>() + 1024
     }
 }
 

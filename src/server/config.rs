@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use clap::{Args, ValueEnum};
 
-use super::fetch::FetchConfig;
+use super::fetch::{FetchConfig, FetchFormat};
 use crate::models::ModelArgs;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -67,20 +67,20 @@ pub struct Config {
     /// Seconds a finished animation is kept for download.
     #[arg(long, env = "PROT2PROT_JOB_RETENTION_S", default_value_t = 900)]
     pub job_retention_s: u64,
-    /// URL template for PDB IDs ({id}: canonical ID, {id_lower}: lower case).
+    /// File format to ask the mirrors for: mmcif, or bcif (BinaryCIF, smaller downloads); picks the default mirrors.
     #[arg(
         long,
-        env = "PROT2PROT_PDB_MIRROR",
-        default_value = "https://files.rcsb.org/download/{id}.cif.gz"
+        env = "PROT2PROT_FETCH_FORMAT",
+        value_enum,
+        default_value = "mmcif"
     )]
-    pub pdb_mirror: String,
-    /// URL template for AlphaFold DB IDs (AF-<UniProt>-F1).
-    #[arg(
-        long,
-        env = "PROT2PROT_ALPHAFOLD_MIRROR",
-        default_value = "https://alphafold.ebi.ac.uk/files/{id}-model_v4.cif"
-    )]
-    pub alphafold_mirror: String,
+    pub fetch_format: FetchFormat,
+    /// URL template for PDB IDs ({id}: canonical ID, {id_lower}: lower case) [default: https://files.rcsb.org/download/{id}.cif.gz, with --fetch-format bcif https://models.rcsb.org/{id}.bcif.gz].
+    #[arg(long, env = "PROT2PROT_PDB_MIRROR")]
+    pub pdb_mirror: Option<String>,
+    /// URL template for AlphaFold DB IDs (AF-<UniProt>-F1) [default: https://alphafold.ebi.ac.uk/files/{id}-model_v4.cif, .bcif with --fetch-format bcif].
+    #[arg(long, env = "PROT2PROT_ALPHAFOLD_MIRROR")]
+    pub alphafold_mirror: Option<String>,
     /// Where fetched structures are cached (default ~/.cache/prot2prot/structures).
     #[arg(long, env = "PROT2PROT_FETCH_CACHE")]
     pub fetch_cache: Option<PathBuf>,
@@ -96,6 +96,27 @@ pub struct Config {
     /// Largest download, in bytes.
     #[arg(long, env = "PROT2PROT_FETCH_MAX_BYTES", default_value_t = 200 << 20)]
     pub fetch_max_bytes: usize,
+    /// Time a client has to send the request line and headers (ms); slower
+    /// clients are disconnected.
+    #[arg(
+        long,
+        env = "PROT2PROT_HEADER_READ_TIMEOUT_MS",
+        default_value_t = 10_000
+    )]
+    pub header_read_timeout_ms: u64,
+    /// Time a client has to send the whole request body (ms); then 408.
+    #[arg(long, env = "PROT2PROT_BODY_READ_TIMEOUT_MS", default_value_t = 60_000)]
+    pub body_read_timeout_ms: u64,
+    /// Open connections at most; further clients wait to be accepted.
+    #[arg(long, env = "PROT2PROT_MAX_CONNECTIONS", default_value_t = 1024)]
+    pub max_connections: usize,
+    /// API keys, one per line (`#` comments): with it every `/v1/*` request
+    /// needs `Authorization: Bearer <key>`; without it the service is open.
+    #[arg(long, env = "PROT2PROT_API_KEYS_FILE")]
+    pub api_keys_file: Option<PathBuf>,
+    /// With --api-keys-file, also require a key for /metrics.
+    #[arg(long, env = "PROT2PROT_PROTECT_METRICS")]
+    pub protect_metrics: bool,
     /// Allowed CORS origins, comma-separated ("*" for any); none by default.
     #[arg(long, env = "PROT2PROT_CORS_ORIGINS", value_delimiter = ',')]
     pub cors_origins: Option<Vec<String>>,
@@ -141,6 +162,14 @@ impl Config {
         }
     }
 
+    pub fn header_read_timeout(&self) -> Duration {
+        Duration::from_millis(self.header_read_timeout_ms)
+    }
+
+    pub fn body_read_timeout(&self) -> Duration {
+        Duration::from_millis(self.body_read_timeout_ms)
+    }
+
     pub fn deadline(&self) -> Duration {
         Duration::from_millis(self.deadline_ms)
     }
@@ -153,13 +182,62 @@ impl Config {
                 .join(".cache/prot2prot/structures")
         });
         FetchConfig {
-            pdb_template: self.pdb_mirror.clone(),
-            alphafold_template: self.alphafold_mirror.clone(),
+            pdb_template: self
+                .pdb_mirror
+                .clone()
+                .unwrap_or_else(|| self.fetch_format.pdb_template().into()),
+            alphafold_template: self
+                .alphafold_mirror
+                .clone()
+                .unwrap_or_else(|| self.fetch_format.alphafold_template().into()),
+            format: self.fetch_format,
             cache_dir,
             offline: self.offline,
             connect_timeout: Duration::from_millis(self.fetch_connect_ms),
             timeout: Duration::from_millis(self.fetch_timeout_ms),
             max_bytes: self.fetch_max_bytes,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    #[derive(Parser)]
+    struct Serve {
+        #[command(flatten)]
+        config: Config,
+    }
+
+    fn fetch(args: &[&str]) -> FetchConfig {
+        let argv = std::iter::once("serve").chain(args.iter().copied());
+        Serve::try_parse_from(argv).unwrap().config.fetch_config()
+    }
+
+    #[test]
+    fn the_fetch_format_picks_the_default_mirrors_and_explicit_ones_win() {
+        let c = fetch(&[]);
+        assert_eq!(c.format, FetchFormat::Mmcif);
+        assert_eq!(
+            c.pdb_template,
+            "https://files.rcsb.org/download/{id}.cif.gz"
+        );
+        assert!(c.alphafold_template.ends_with("-model_v4.cif"));
+        let c = fetch(&["--fetch-format", "bcif"]);
+        assert_eq!(c.format, FetchFormat::Bcif);
+        assert_eq!(c.pdb_template, "https://models.rcsb.org/{id}.bcif.gz");
+        assert!(c.alphafold_template.ends_with("-model_v4.bcif"));
+        let c = fetch(&[
+            "--fetch-format",
+            "bcif",
+            "--pdb-mirror",
+            "http://m/{id}.bcif",
+        ]);
+        assert_eq!(c.pdb_template, "http://m/{id}.bcif");
+        assert!(c.alphafold_template.ends_with("-model_v4.bcif"));
+        assert!(Serve::try_parse_from(["serve", "--fetch-format", "pdb"]).is_err());
     }
 }

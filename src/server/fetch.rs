@@ -62,6 +62,43 @@ impl StructureId {
     }
 }
 
+/// The file format asked of the mirrors. Either loads (the format is read
+/// from the content); BinaryCIF downloads are smaller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum FetchFormat {
+    /// mmCIF text.
+    #[default]
+    Mmcif,
+    /// BinaryCIF.
+    Bcif,
+}
+
+impl FetchFormat {
+    /// The default mirror for PDB IDs: the RCSB file or model service.
+    pub fn pdb_template(self) -> &'static str {
+        match self {
+            FetchFormat::Mmcif => "https://files.rcsb.org/download/{id}.cif.gz",
+            FetchFormat::Bcif => "https://models.rcsb.org/{id}.bcif.gz",
+        }
+    }
+
+    /// The default mirror for AlphaFold DB IDs.
+    pub fn alphafold_template(self) -> &'static str {
+        match self {
+            FetchFormat::Mmcif => "https://alphafold.ebi.ac.uk/files/{id}-model_v4.cif",
+            FetchFormat::Bcif => "https://alphafold.ebi.ac.uk/files/{id}-model_v4.bcif",
+        }
+    }
+
+    /// Cache file suffix, so entries of the two formats never mix.
+    fn cache_suffix(self) -> &'static str {
+        match self {
+            FetchFormat::Mmcif => "cif.gz",
+            FetchFormat::Bcif => "bcif",
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct FetchConfig {
     /// URL template for PDB IDs; `{id}` is the canonical ID, `{id_lower}`
@@ -69,6 +106,8 @@ pub struct FetchConfig {
     pub pdb_template: String,
     /// URL template for AlphaFold DB IDs (same placeholders).
     pub alphafold_template: String,
+    /// What the templates point at; names the cache files.
+    pub format: FetchFormat,
     pub cache_dir: PathBuf,
     pub offline: bool,
     pub connect_timeout: Duration,
@@ -82,6 +121,9 @@ pub struct Fetcher {
     config: FetchConfig,
     client: reqwest::Client,
     in_flight: Mutex<HashMap<StructureId, Shared>>,
+    /// Why the disk cache cannot be written now (start-up probe or the last
+    /// write); fetches still serve, uncached. `/readyz` reports it.
+    cache_error: std::sync::Mutex<Option<String>>,
 }
 
 /// Where a structure came from, for metrics.
@@ -109,18 +151,36 @@ impl Fetcher {
             .user_agent(concat!("prot2prot/", env!("CARGO_PKG_VERSION")))
             .build()
             .map_err(|e| format!("HTTP client: {e}"))?;
+        let cache_error = probe_writable(&config.cache_dir).err();
+        if let Some(e) = &cache_error {
+            tracing::warn!(error = %e, "fetch cache not writable: fetched structures will not be cached");
+        }
         Ok(Fetcher {
             config,
             client,
             in_flight: Mutex::new(HashMap::new()),
+            cache_error: std::sync::Mutex::new(cache_error),
         })
+    }
+
+    /// Why the fetch cache cannot be written, if it cannot (degraded, still serving).
+    pub fn cache_problem(&self) -> Option<String> {
+        self.cache_error.lock().ok().and_then(|e| e.clone())
+    }
+
+    fn set_cache_problem(&self, e: Option<String>) {
+        if let Ok(mut g) = self.cache_error.lock() {
+            *g = e;
+        }
     }
 
     fn cache_path(&self, id: &StructureId) -> PathBuf {
         // IDs are validated alphanumerics (plus '_' and '-'): safe names.
-        self.config
-            .cache_dir
-            .join(format!("{}.cif.gz", id.as_str()))
+        self.config.cache_dir.join(format!(
+            "{}.{}",
+            id.as_str(),
+            self.config.format.cache_suffix()
+        ))
     }
 
     fn url(&self, id: &StructureId) -> String {
@@ -210,6 +270,7 @@ impl Fetcher {
         // Only structures are cached: a mirror that returns garbage must
         // not poison the cache.
         let looks_right = body.starts_with(&[0x1f, 0x8b])
+            || crate::structure::is_binary_cif(&body)
             || crate::structure::detect_format(&String::from_utf8_lossy(
                 &body[..body.len().min(1 << 16)],
             ))
@@ -219,8 +280,16 @@ impl Fetcher {
                 "the mirror returned something that is not a structure file".into(),
             ));
         }
-        if let Err(e) = write_atomic(path, &body).await {
-            tracing::warn!(path = %path.display(), error = %e, "cannot cache structure");
+        match write_atomic(path, &body).await {
+            Ok(()) => self.set_cache_problem(None),
+            Err(e) => {
+                tracing::warn!(path = %path.display(), error = %e, "cannot cache structure");
+                self.set_cache_problem(Some(format!(
+                    "fetch cache {}: cannot write {}: {e}",
+                    self.config.cache_dir.display(),
+                    path.display()
+                )));
+            }
         }
         Ok(Bytes::from(body))
     }
@@ -249,6 +318,15 @@ fn error_chain(e: &dyn std::error::Error) -> String {
     s
 }
 
+/// Creates the cache folder and writes and removes a probe file in it.
+fn probe_writable(dir: &std::path::Path) -> Result<(), String> {
+    let probe = dir.join(format!(".probe-{}", std::process::id()));
+    std::fs::create_dir_all(dir)
+        .and_then(|()| std::fs::write(&probe, b"probe"))
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| format!("fetch cache {}: {e}", dir.display()))
+}
+
 /// Writes via a temporary file and rename, so a crash never leaves a
 /// truncated cache entry.
 async fn write_atomic(path: &PathBuf, data: &[u8]) -> std::io::Result<()> {
@@ -263,6 +341,28 @@ async fn write_atomic(path: &PathBuf, data: &[u8]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cache_files_are_named_by_the_fetch_format() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let config = |format: FetchFormat| FetchConfig {
+            pdb_template: format.pdb_template().into(),
+            alphafold_template: String::new(),
+            format,
+            cache_dir: dir.to_path_buf(),
+            offline: true,
+            connect_timeout: Duration::from_secs(1),
+            timeout: Duration::from_secs(1),
+            max_bytes: 1,
+        };
+        let id = StructureId::parse("1bd2").unwrap();
+        let path = |format| Fetcher::new(config(format)).unwrap().cache_path(&id);
+        assert_eq!(path(FetchFormat::Mmcif), dir.join("1BD2.cif.gz"));
+        assert_eq!(path(FetchFormat::Bcif), dir.join("1BD2.bcif"));
+        let f = Fetcher::new(config(FetchFormat::Bcif)).unwrap();
+        assert_eq!(f.url(&id), "https://models.rcsb.org/1BD2.bcif.gz");
+    }
 
     #[test]
     fn ids_are_validated_strictly() {

@@ -62,7 +62,22 @@ async fn read_body(state: &Shared, body: Body) -> Result<Bytes, Problem> {
     if axum::body::HttpBody::size_hint(&body).lower() > limit as u64 {
         return Err(too_large());
     }
-    axum::body::to_bytes(body, limit).await.map_err(|e| {
+    // A deadline for the whole body: a client trickling it holds a
+    // connection and a buffer, never a worker.
+    let timeout = state.config.body_read_timeout();
+    let read = tokio::time::timeout(timeout, axum::body::to_bytes(body, limit));
+    let Ok(read) = read.await else {
+        return Err(Problem::new(
+            StatusCode::REQUEST_TIMEOUT,
+            "body-timeout",
+            "Request body too slow",
+            format!(
+                "the body did not arrive within {} ms; send it at once",
+                timeout.as_millis()
+            ),
+        ));
+    };
+    read.map_err(|e| {
         if std::error::Error::source(&e).is_some_and(|s| s.is::<http_body_util::LengthLimitError>())
         {
             too_large()
@@ -114,7 +129,10 @@ async fn read_multipart(req: Request) -> Result<(String, Bytes, Option<Bytes>), 
     Ok((name, bytes, options))
 }
 
-async fn parse_post(state: &Shared, req: Request) -> Result<(Source, RenderOptions), Problem> {
+pub(crate) async fn parse_post(
+    state: &Shared,
+    req: Request,
+) -> Result<(Source, RenderOptions), Problem> {
     let ctype = content_type(&req);
     let (parts, body) = req.into_parts();
     let bytes = read_body(state, body).await?;
@@ -320,6 +338,8 @@ pub async fn styles(State(state): State<Shared>) -> Json<serde_json::Value> {
             "color": "hex #RRGGBB or #RGB",
             "color_strength": {"min": 0.0, "max": 1.0, "default": crate::colorize::DEFAULT_STRENGTH},
             "color_blend": {"min": 0.0, "max": crate::colorize::MAX_BLEND, "default": crate::colorize::DEFAULT_BLEND},
+            "color_by": {"chain": crate::selection::CHAIN_PALETTE.map(|c| format!("#{}", hex::encode(c)))},
+            "colors_max_entries": crate::selection::MAX_ENTRIES,
         },
     }))
 }
@@ -346,10 +366,13 @@ pub async fn readyz(State(state): State<Shared>) -> Response {
         })
         .collect();
     if state.models.ready() {
+        // Serving, but something an operator should fix: said here, not hidden in logs.
+        let degraded: Vec<String> = state.fetcher.cache_problem().into_iter().collect();
         return Json(serde_json::json!({
             "ready": true,
             "models": models,
             "openvino_unavailable": state.models.plugin_error,
+            "degraded": degraded,
         }))
         .into_response();
     }

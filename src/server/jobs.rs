@@ -311,6 +311,13 @@ pub fn submit(
     req: AnimationRequest,
 ) -> Result<Arc<AnimationJob>, Problem> {
     let render_job = req.options.validate(state.config.max_size)?;
+    animation::refuse_transparent(render_job.background)?;
+    if render_job.quality.is_some() {
+        return Err(limit(
+            "quality",
+            "applies to JPEG renders; animations are APNG, GIF, MP4 or a zip of PNG frames".into(),
+        ));
+    }
     req.animation.validate()?;
     let fps = req.fps.unwrap_or(animation::encode::DEFAULT_FPS);
     if !(1..=animation::encode::MAX_FPS).contains(&fps) {
@@ -417,6 +424,8 @@ async fn run(
                 viewport: plan[k].viewport,
                 frame: plan[k].model,
                 colorize: rj.colorize,
+                selections: rj.selections.clone(),
+                background: rj.background,
             };
             crate::pipeline::render(&s, &st.models, &req).map(|r| r.image)
         })

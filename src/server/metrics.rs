@@ -20,6 +20,7 @@ pub struct Metrics {
     pub rejected: IntCounter,
     pub structure_cache: IntCounterVec,
     pub model_backend: IntGaugeVec,
+    pub auth_failures: IntCounterVec,
 }
 
 const BUCKETS: &[f64] = &[
@@ -89,6 +90,14 @@ impl Metrics {
             &["model", "ep", "precision"],
         )
         .expect("static metric definition");
+        let auth_failures = IntCounterVec::new(
+            Opts::new(
+                "auth_failures_total",
+                "Requests refused by the API key check, by reason (missing, malformed, rejected)",
+            ),
+            &["reason"],
+        )
+        .expect("static metric definition");
         for c in [
             Box::new(requests.clone()) as Box<dyn prometheus::core::Collector>,
             Box::new(request_seconds.clone()),
@@ -101,6 +110,7 @@ impl Metrics {
             Box::new(rejected.clone()),
             Box::new(structure_cache.clone()),
             Box::new(model_backend.clone()),
+            Box::new(auth_failures.clone()),
         ] {
             registry.register(c).expect("metric names are unique");
         }
@@ -117,6 +127,7 @@ impl Metrics {
             rejected,
             structure_cache,
             model_backend,
+            auth_failures,
         }
     }
 

@@ -2,6 +2,8 @@
 //! request, then call [`render::execute`], which runs the library pipeline
 //! on the blocking pool under a bounded render queue.
 
+pub mod atoms;
+pub mod auth;
 pub mod cache;
 pub mod config;
 pub mod fetch;
@@ -13,6 +15,7 @@ pub mod problem;
 pub mod queue;
 pub mod render;
 pub mod start;
+pub mod web;
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -42,6 +45,8 @@ pub struct AppState {
     pub cache: render::PngCache,
     pub structures: render::StructureCache,
     pub jobs: jobs::Jobs,
+    /// `--api-keys-file`: when set, `/v1/*` needs one of these keys.
+    pub api_keys: Option<auth::ApiKeys>,
 }
 
 pub type Shared = Arc<AppState>;
@@ -57,7 +62,12 @@ impl AppState {
                 .with_label_values(&[m.entry.id.as_str(), b.ep_name(), b.precision_name()])
                 .set(1);
         }
+        let api_keys = match &config.api_keys_file {
+            Some(path) => Some(auth::ApiKeys::load(path)?),
+            None => None,
+        };
         Ok(AppState {
+            api_keys,
             queue: queue::Queue::new(config.workers(), config.queue),
             cache: render::PngCache::new(config.cache_bytes),
             structures: render::StructureCache::new(config.structure_cache_bytes),
@@ -110,12 +120,14 @@ pub fn router(state: Shared) -> Router {
         None => CorsLayer::new(),
     };
     let x_request_id = axum::http::HeaderName::from_static("x-request-id");
-    Router::new()
+    // The API; behind the key check when --api-keys-file is set.
+    let mut api = Router::new()
         .route(
             "/v1/render",
             get(handlers::render_get).post(handlers::render_post),
         )
         .route("/v1/styles", get(handlers::styles))
+        .route("/v1/atoms", get(atoms::get).post(atoms::post))
         .route(
             "/v1/animations",
             axum::routing::post(handlers::animation_post),
@@ -127,11 +139,25 @@ pub fn router(state: Shared) -> Router {
         .route(
             "/v1/animations/{id}/result",
             get(handlers::animation_result),
-        )
+        );
+    // Probes, the spec and the page (which asks for a key itself) stay open;
+    // metrics too unless --protect-metrics.
+    let mut open = Router::new()
+        .route("/", get(web::index))
+        .route("/web/{name}", get(web::asset))
         .route("/healthz", get(handlers::healthz))
         .route("/readyz", get(handlers::readyz))
-        .route("/metrics", get(handlers::metrics))
-        .route("/openapi.yaml", get(handlers::openapi))
+        .route("/openapi.yaml", get(handlers::openapi));
+    if state.config.protect_metrics {
+        api = api.route("/metrics", get(handlers::metrics));
+    } else {
+        open = open.route("/metrics", get(handlers::metrics));
+    }
+    let api = api.route_layer(middleware::from_fn_with_state(
+        state.clone(),
+        auth::require_key,
+    ));
+    api.merge(open)
         .fallback(handlers::not_found)
         .layer(middleware::from_fn_with_state(state.clone(), track))
         // Bodies are read by the handlers with their own limit so that an
@@ -155,14 +181,69 @@ pub fn router(state: Shared) -> Router {
 
 /// Serves until SIGTERM/SIGINT, then stops accepting, lets in-flight
 /// requests finish and returns.
+///
+/// hyper-util's connection builder rather than `axum::serve`, for what a
+/// service on a shared network needs and `axum::serve` cannot set: a
+/// deadline for the request head (a client trickling header lines, as
+/// slowloris does, is dropped instead of holding a connection forever) and
+/// a bound on open connections.
 pub async fn serve(state: Shared) -> std::io::Result<()> {
+    use hyper_util::rt::{TokioExecutor, TokioIo, TokioTimer};
+    use hyper_util::server::conn::auto::Builder;
+    use hyper_util::server::graceful::GracefulShutdown;
+    use tower::ServiceExt;
+
     let listener = tokio::net::TcpListener::bind(&state.config.bind).await?;
     tracing::info!(addr = %listener.local_addr()?, models = state.models.models.len(), ready = state.models.ready(), "listening");
-    // Client addresses: the per-client animation job limit.
-    let app = router(state).into_make_service_with_connect_info::<std::net::SocketAddr>();
-    axum::serve(listener, app)
-        .with_graceful_shutdown(shutdown_signal())
-        .await?;
+    let mut builder = Builder::new(TokioExecutor::new());
+    builder
+        .http1()
+        .timer(TokioTimer::new())
+        .header_read_timeout(state.config.header_read_timeout());
+    let connections = Arc::new(tokio::sync::Semaphore::new(state.config.max_connections));
+    let app = router(state);
+    let graceful = GracefulShutdown::new();
+    let mut shutdown = std::pin::pin!(shutdown_signal());
+    loop {
+        // At the connection limit, wait for one to close before accepting.
+        let permit = tokio::select! {
+            p = connections.clone().acquire_owned() => p.map_err(std::io::Error::other)?,
+            _ = &mut shutdown => break,
+        };
+        let (stream, addr) = tokio::select! {
+            c = listener.accept() => match c {
+                Ok(c) => c,
+                Err(e) => {
+                    // Out of file descriptors and the like: back off, keep serving.
+                    tracing::warn!(error = %e, "accept failed");
+                    tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+                    continue;
+                }
+            },
+            _ = &mut shutdown => break,
+        };
+        // Client addresses: the per-client animation job limit.
+        let svc = app
+            .clone()
+            .map_request(move |mut req: Request<hyper::body::Incoming>| {
+                req.extensions_mut()
+                    .insert(axum::extract::ConnectInfo(addr));
+                req
+            });
+        let conn = builder.serve_connection_with_upgrades(
+            TokioIo::new(stream),
+            hyper_util::service::TowerToHyperService::new(svc),
+        );
+        let conn = graceful.watch(conn.into_owned());
+        tokio::spawn(async move {
+            if let Err(e) = conn.await {
+                tracing::debug!(error = %e, client = %addr, "connection ended with an error");
+            }
+            drop(permit);
+        });
+    }
+    drop(listener);
+    graceful.shutdown().await;
     tracing::info!("shut down cleanly");
     Ok(())
 }

@@ -57,6 +57,17 @@ impl Problem {
         )
     }
 
+    /// No format the client accepts (the Accept header) can carry the
+    /// image.
+    pub fn not_acceptable(detail: impl Into<String>) -> Problem {
+        Problem::new(
+            StatusCode::NOT_ACCEPTABLE,
+            "not-acceptable",
+            "No acceptable image format",
+            detail,
+        )
+    }
+
     pub fn bad_request(detail: impl Into<String>) -> Problem {
         Problem::new(
             StatusCode::BAD_REQUEST,
@@ -64,6 +75,27 @@ impl Problem {
             "Malformed request",
             detail,
         )
+    }
+
+    /// A failure of ours (a panicked task), never of the request.
+    pub fn internal(detail: impl Into<String>) -> Problem {
+        Problem::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "Render failed",
+            detail,
+        )
+    }
+
+    /// The request's work did not finish within the service's deadline.
+    pub fn deadline(deadline_ms: u64) -> Problem {
+        Problem::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "deadline",
+            "Render deadline exceeded",
+            format!("not finished within {deadline_ms} ms; retry later"),
+        )
+        .retry_after(2)
     }
 }
 
@@ -158,7 +190,7 @@ impl From<Error> for Problem {
             Error::Encode(m) => Problem::new(
                 StatusCode::INTERNAL_SERVER_ERROR,
                 "encode",
-                "PNG encoding failed",
+                "Image encoding failed",
                 m,
             ),
         }

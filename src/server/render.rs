@@ -1,5 +1,6 @@
-//! Request execution: structure bytes + validated options → PNG, through
-//! the PNG cache, a bounded render queue and the blocking thread pool.
+//! Request execution: structure bytes + validated options → an image (PNG,
+//! WebP or JPEG), through the image cache, a bounded render queue and the
+//! blocking thread pool.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -15,8 +16,9 @@ use super::fetch::{Origin, StructureId};
 use super::options::{Job, Output};
 use super::problem::Problem;
 use super::queue::Rejected;
+use crate::encode::{self, Encoding, Pixels};
 use crate::pipeline::{self, RenderRequest};
-use crate::sketch::SketchMode;
+use crate::sketch::{Layers, SketchMode};
 use crate::structure::{LoadLimits, Structure};
 
 /// Where the structure of a request comes from.
@@ -28,7 +30,9 @@ pub enum Source {
 /// A finished render, as cached and served.
 #[derive(Clone)]
 pub struct Finished {
-    pub png: Bytes,
+    /// The encoded image.
+    pub image: Bytes,
+    pub media_type: &'static str,
     pub model_id: String,
     pub atoms_drawn: usize,
     pub atoms_off_canvas: usize,
@@ -38,11 +42,11 @@ pub struct Finished {
 
 impl Weigh for Finished {
     fn bytes(&self) -> usize {
-        self.png.len()
+        self.image.len()
     }
 }
 
-/// Finished PNGs by request key.
+/// Finished images by request key (which covers format and quality).
 pub type PngCache = BoundedLru<Finished>;
 /// Parsed structures by (content, name, filters).
 pub type StructureCache = BoundedLru<Arc<Structure>>;
@@ -62,14 +66,16 @@ fn matches_etag(headers: &HeaderMap, etag: &str) -> bool {
 }
 
 fn respond(f: &Finished, etag: &str, hit: bool) -> Response {
-    let mut r = (StatusCode::OK, f.png.clone()).into_response();
+    let mut r = (StatusCode::OK, f.image.clone()).into_response();
     let h = r.headers_mut();
     let put = |h: &mut HeaderMap, k: &'static str, v: String| {
         if let Ok(v) = HeaderValue::from_str(&v) {
             h.insert(k, v);
         }
     };
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
+    h.insert(header::CONTENT_TYPE, HeaderValue::from_static(f.media_type));
+    // The format may come from Accept.
+    h.insert(header::VARY, HeaderValue::from_static("accept"));
     put(h, "etag", etag.to_string());
     put(h, "cache-control", "public, max-age=3600".into());
     put(h, "x-render-time-ms", format!("{:.1}", f.render_ms));
@@ -90,6 +96,10 @@ pub async fn execute(
 ) -> Result<Response, Problem> {
     let t0 = Instant::now();
     let deadline = t0 + state.config.deadline();
+    let accept = headers
+        .get(header::ACCEPT)
+        .map(|v| v.to_str().unwrap_or("\u{fffd}"));
+    let encoding = job.encoding(accept)?;
     // Fail fast on options that no model can serve, before any fetch.
     let (model_id, model_sha, mode) = match job.output {
         Output::Render => {
@@ -114,6 +124,11 @@ pub async fn execute(
     let mut h = Sha256::new();
     h.update(content);
     h.update(job.canonical().as_bytes());
+    h.update(
+        serde_json::to_string(&encoding)
+            .unwrap_or_default()
+            .as_bytes(),
+    );
     h.update(model_sha.as_bytes());
     let key: [u8; 32] = h.finalize().into();
     let etag = etag_of(&key);
@@ -122,6 +137,8 @@ pub async fn execute(
         if let Ok(v) = HeaderValue::from_str(&etag) {
             r.headers_mut().insert(header::ETAG, v);
         }
+        r.headers_mut()
+            .insert(header::VARY, HeaderValue::from_static("accept"));
         return Ok(r);
     }
     if let Some(f) = state.cache.get(&key) {
@@ -176,7 +193,7 @@ pub async fn execute(
         // The permit lives as long as the work, even if the client gave up.
         let _permit = permit;
         st.metrics.renders_in_flight.inc();
-        let out = run_blocking(&st, &name, &bytes, content, &job, mode, &model_id);
+        let out = run_blocking(&st, &name, &bytes, content, &job, encoding, mode, &model_id);
         st.metrics.renders_in_flight.dec();
         out
     });
@@ -254,12 +271,14 @@ pub fn load_structure(
     Ok(s)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_blocking(
     st: &Shared,
     name: &str,
     bytes: &[u8],
     content: [u8; 32],
     job: &Job,
+    encoding: Encoding,
     mode: SketchMode,
     model_id: &str,
 ) -> Result<Finished, Problem> {
@@ -272,27 +291,41 @@ fn run_blocking(
                 viewport: job.viewport,
                 frame: job.frame,
                 colorize: job.colorize,
+                selections: job.selections.clone(),
+                background: job.background,
             };
             let out = pipeline::render(&structure, &st.models, &req)?;
             st.metrics.stage("sketch", out.timings.sketch);
             st.metrics.stage("inference", out.timings.inference);
-            if job.colorize.is_some() {
+            if job.colorize.is_some() || !job.selections.is_empty() {
                 st.metrics.stage("colorize", out.timings.colorize);
             }
-            (out.image, out.sketched.scene)
+            let t = Instant::now();
+            let image = encode::encode(out.pixels(), encoding)?;
+            st.metrics.stage("encode", t.elapsed().as_secs_f64());
+            (image, out.sketched.scene)
         }
         Output::Sketch => {
             let t = Instant::now();
-            let s = pipeline::sketch(&structure, job.frame, &job.viewport, job.size, mode, false)?;
+            let layers = Layers::default();
+            let s = pipeline::sketch(
+                &structure,
+                job.frame,
+                &job.viewport,
+                job.size,
+                mode,
+                &layers,
+            )?;
             st.metrics.stage("sketch", t.elapsed().as_secs_f64());
-            (s.sketch.full, s.scene)
+            let t = Instant::now();
+            let image = encode::encode(Pixels::Rgb(&s.sketch.full), encoding)?;
+            st.metrics.stage("encode", t.elapsed().as_secs_f64());
+            (image, s.scene)
         }
     };
-    let t = Instant::now();
-    let png = crate::encode::png(&image)?;
-    st.metrics.stage("encode", t.elapsed().as_secs_f64());
     Ok(Finished {
-        png: Bytes::from(png),
+        image: Bytes::from(image),
+        media_type: encoding.format.media_type(),
         model_id: model_id.to_string(),
         atoms_drawn: scene.atoms.len(),
         atoms_off_canvas: scene.atoms_off_canvas,

@@ -30,6 +30,10 @@ pub(super) struct Canvas {
     words_per_row: usize,
     /// Bit x of row y set once pixel (x, y) is opaque.
     opaque: Vec<u64>,
+    /// Per selection group tracked (one plane of the band each), the
+    /// visible coverage credited to it: what of each pixel the group's
+    /// atoms cover in front of everything else.
+    group_cover: Vec<f32>,
 }
 
 /// Bits of word `w` (pixels 64w .. 64w + 63) that fall in [lo, hi), for
@@ -48,7 +52,8 @@ fn word_mask(w: usize, lo: usize, hi: usize) -> u64 {
 }
 
 impl Canvas {
-    pub(super) fn new(width: usize) -> Canvas {
+    /// A canvas `width` pixels wide that tracks `groups` selection groups.
+    pub(super) fn new(width: usize, groups: usize) -> Canvas {
         let words_per_row = width.div_ceil(WORD_BITS);
         Canvas {
             width,
@@ -58,6 +63,7 @@ impl Canvas {
             transmittance: vec![1.0; width * BAND_ROWS],
             words_per_row,
             opaque: vec![0; words_per_row * BAND_ROWS],
+            group_cover: vec![0.0; width * BAND_ROWS * groups],
         }
     }
 
@@ -68,16 +74,24 @@ impl Canvas {
         self.color.fill([0.0; 3]);
         self.transmittance.fill(1.0);
         self.opaque.fill(0);
+        self.group_cover.fill(0.0);
     }
 
     /// Adds a layer with premultiplied colour `premultiplied` and coverage
-    /// `alpha` under pixel `x` of band row `row`.
+    /// `alpha` under pixel `x` of band row `row`; returns how much of the
+    /// pixel the layer shows in (its coverage times what is still open).
     #[inline(always)]
-    pub(super) fn add_under(&mut self, x: usize, row: usize, premultiplied: [f32; 3], alpha: f32) {
+    pub(super) fn add_under(
+        &mut self,
+        x: usize,
+        row: usize,
+        premultiplied: [f32; 3],
+        alpha: f32,
+    ) -> f32 {
         let i = row * self.width + x;
         let t = self.transmittance[i];
         if alpha <= 0.0 {
-            return;
+            return 0.0;
         }
         let color = &mut self.color[i];
         for k in 0..3 {
@@ -92,6 +106,15 @@ impl Canvas {
         } else {
             self.transmittance[i] = rest;
         }
+        t * alpha
+    }
+
+    /// Credits `shown` (what [`Canvas::add_under`] returned) of pixel `x`
+    /// of band row `row` to selection group `group` (1-based).
+    #[inline(always)]
+    pub(super) fn credit(&mut self, x: usize, row: usize, group: u8, shown: f32) {
+        let plane = (group as usize - 1) * self.width * BAND_ROWS;
+        self.group_cover[plane + row * self.width + x] += shown;
     }
 
     /// Whether every pixel of the half-open box (image coordinates, rows
@@ -136,14 +159,42 @@ impl Canvas {
     /// Writes the band into its rows of the image (background black),
     /// rounding once.
     pub(super) fn write_into(&self, out: &mut [u8]) {
-        // A flat loop over channels so the compiler vectorises it (a
-        // saturating `as u8` does not vectorise; it was 20% of the time).
+        // A flat loop over channels, so that it vectorises.
         for (o, v) in out.iter_mut().zip(self.color.as_flattened()) {
-            // max/min (not clamp) also map NaN to 0: always in range.
-            #[allow(clippy::manual_clamp)]
-            let x = (v + 0.5).max(0.0).min(MAX_LEVEL);
-            // SAFETY: x is finite and within [0, 255], representable in i32.
-            *o = unsafe { x.to_int_unchecked::<i32>() } as u8;
+            *o = to_byte(*v);
         }
     }
+
+    /// Writes the band's coverage, 1 − transmittance, as bytes (255 =
+    /// covered), rounding once.
+    pub(super) fn write_coverage_into(&self, out: &mut [u8]) {
+        for (o, t) in out.iter_mut().zip(&self.transmittance) {
+            *o = to_byte((1.0 - t) * MAX_LEVEL);
+        }
+    }
+
+    /// Writes each group's coverage as bytes into its band of `out[g]`,
+    /// rounding once.
+    pub(super) fn write_groups_into(&self, out: &mut [&mut [u8]]) {
+        for (o, plane) in out
+            .iter_mut()
+            .zip(self.group_cover.chunks_exact(self.width * BAND_ROWS))
+        {
+            for (o, c) in o.iter_mut().zip(plane) {
+                *o = to_byte(c * MAX_LEVEL);
+            }
+        }
+    }
+}
+
+/// Rounds a level to a byte, clamped to [0, 255], in a form the compiler
+/// vectorises (a saturating `as u8` does not; it was 20% of the sketch
+/// time).
+#[inline(always)]
+fn to_byte(v: f32) -> u8 {
+    // max/min (not clamp) also map NaN to 0: always in range.
+    #[allow(clippy::manual_clamp)]
+    let x = (v + 0.5).max(0.0).min(MAX_LEVEL);
+    // SAFETY: x is finite and within [0, 255], representable in i32.
+    unsafe { x.to_int_unchecked::<i32>() as u8 }
 }

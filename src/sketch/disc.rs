@@ -38,9 +38,13 @@ pub(super) struct ProjectedAtom {
     /// Van der Waals radius (Å).
     pub vdw: f32,
     pub code: (u8, u8),
+    /// Selection group (0: none; g: mask g − 1).
+    pub group: u8,
 }
 
-pub(super) fn project_atoms(scene: &Scene) -> Vec<ProjectedAtom> {
+/// Projects the scene's atoms; `groups` gives each frame atom's selection
+/// group.
+pub(super) fn project_atoms(scene: &Scene, groups: Option<&[u8]>) -> Vec<ProjectedAtom> {
     let proj = &scene.projection;
     scene
         .atoms
@@ -54,6 +58,7 @@ pub(super) fn project_atoms(scene: &Scene) -> Vec<ProjectedAtom> {
                 radius_px: proj.radius_px(a.radius, a.pos.z),
                 vdw: a.radius,
                 code: element_code(a.class),
+                group: groups.map_or(0, |g| g[a.index as usize]),
             }
         })
         .collect()

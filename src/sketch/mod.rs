@@ -25,7 +25,7 @@
 //!   paints one disc into a band.
 //! - `tests.rs`: pixels of small scenes against hand-computed values.
 
-use image::RgbImage;
+use image::{GrayImage, RgbImage};
 
 use crate::scene::Scene;
 
@@ -42,9 +42,49 @@ pub struct Sketch {
     pub full: RgbImage,
     /// Largest disc only, no outline: the colorization mask and depth.
     pub simple: Option<RgbImage>,
+    /// How much of each pixel the atoms cover in the full sketch (255:
+    /// all), anti-aliased exactly as drawn: a transparent background's
+    /// alpha.
+    pub coverage: Option<GrayImage>,
+    /// Per selection group, how much of each pixel its atoms cover in the
+    /// simple sketch in front of every other atom (so the group's masks
+    /// add up to the simple sketch's coverage).
+    pub masks: Vec<GrayImage>,
 }
 
-/// Draws the scene's sketch (and its simple variant when `simple`).
-pub fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
-    raster::draw(scene, mode, simple)
+/// What to draw besides the sketch; each layer costs only when asked.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Layers<'a> {
+    /// The simple variant.
+    pub simple: bool,
+    /// The coverage.
+    pub coverage: bool,
+    /// Selection groups, one mask each (drawn with the simple variant,
+    /// which they imply).
+    pub groups: Option<Groups<'a>>,
+}
+
+impl Layers<'_> {
+    /// The simple variant only.
+    pub fn simple() -> Self {
+        Layers {
+            simple: true,
+            ..Layers::default()
+        }
+    }
+}
+
+/// Selection groups of a frame's atoms.
+#[derive(Clone, Copy, Debug)]
+pub struct Groups<'a> {
+    /// Per frame atom (`SceneAtom::index`): 0 in no group, g in group g
+    /// (`Sketch::masks[g − 1]`).
+    pub of_atom: &'a [u8],
+    /// Number of groups (at most 255).
+    pub count: usize,
+}
+
+/// Draws the scene's sketch and the layers asked for.
+pub fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
+    raster::draw(scene, mode, layers)
 }

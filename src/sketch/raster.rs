@@ -2,12 +2,12 @@
 //! the bands in parallel (each sorted front to back) and paints one
 //! atom's disc into a band.
 
-use image::RgbImage;
+use image::{GrayImage, RgbImage};
 use rayon::prelude::*;
 
 use super::canvas::{BAND_ROWS, Canvas};
 use super::disc::{self, Disc, ProjectedAtom, REACH_PAST_RADIUS, coverage, square_or_never};
-use super::{Sketch, SketchMode};
+use super::{Layers, Sketch, SketchMode};
 use crate::scene::Scene;
 
 /// Floor and ceiling clamped to [0, size] (coordinates are far below
@@ -82,32 +82,75 @@ impl BandBins {
     }
 }
 
-/// Draws the scene's sketch (and its simple variant when `simple`).
-pub(super) fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
+/// One band's rows of each image drawn.
+struct BandOut<'a> {
+    full: &'a mut [u8],
+    simple: Option<&'a mut [u8]>,
+    coverage: Option<&'a mut [u8]>,
+    /// Each group's mask.
+    masks: Vec<&'a mut [u8]>,
+}
+
+/// `buf` cut into `count` bands of `band_bytes` (all `None` without it).
+fn bands(buf: Option<&mut [u8]>, band_bytes: usize, count: usize) -> Vec<Option<&mut [u8]>> {
+    match buf {
+        Some(b) => b.chunks_mut(band_bytes).map(Some).collect(),
+        None => (0..count).map(|_| None).collect(),
+    }
+}
+
+/// Draws the scene's sketch and the layers asked for.
+pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
     let size = scene.projection.size as usize;
-    let atoms = disc::project_atoms(scene);
+    let group_count = layers.groups.map_or(0, |g| g.count);
+    let simple = layers.simple || group_count > 0;
+    let atoms = disc::project_atoms(scene, layers.groups.map(|g| g.of_atom));
     let band_count = size.div_ceil(BAND_ROWS);
     let bins = BandBins::new(&atoms, size, band_count);
 
-    let mut full_img = RgbImage::new(size as u32, size as u32);
-    let mut simple_img = simple.then(|| RgbImage::new(size as u32, size as u32));
+    let side = size as u32;
+    let mut full_img = RgbImage::new(side, side);
+    let mut simple_img = simple.then(|| RgbImage::new(side, side));
+    let mut coverage_img = layers.coverage.then(|| GrayImage::new(side, side));
+    let mut masks: Vec<GrayImage> = (0..group_count)
+        .map(|_| GrayImage::new(side, side))
+        .collect();
+    let band_pixels = BAND_ROWS * size;
+    // For each band, that band of every mask.
+    let mut mask_bands: Vec<Vec<&mut [u8]>> = (0..band_count).map(|_| Vec::new()).collect();
+    for mask in &mut masks {
+        for (band, rows) in mask.chunks_mut(band_pixels).enumerate() {
+            mask_bands[band].push(rows);
+        }
+    }
+    let outs: Vec<BandOut> = full_img
+        .as_mut()
+        .chunks_mut(band_pixels * 3)
+        .zip(bands(
+            simple_img.as_deref_mut(),
+            band_pixels * 3,
+            band_count,
+        ))
+        .zip(bands(coverage_img.as_deref_mut(), band_pixels, band_count))
+        .zip(mask_bands)
+        .map(|(((full, simple), coverage), masks)| BandOut {
+            full,
+            simple,
+            coverage,
+            masks,
+        })
+        .collect();
     // Bands are independent: draw them in parallel, each worker reusing
     // its canvases.
-    let band_bytes = BAND_ROWS * size * 3;
-    let full_bands = full_img.as_mut().par_chunks_mut(band_bytes);
-    let simple_bands: Vec<Option<&mut [u8]>> = match simple_img.as_mut() {
-        Some(img) => img.as_mut().chunks_mut(band_bytes).map(Some).collect(),
-        None => (0..band_count).map(|_| None).collect(),
-    };
-    full_bands.zip(simple_bands).enumerate().for_each_init(
+    outs.into_par_iter().enumerate().for_each_init(
         || {
             (
-                Canvas::new(size),
-                simple.then(|| Canvas::new(size)),
+                Canvas::new(size, 0),
+                simple.then(|| Canvas::new(size, group_count)),
                 Vec::new(),
             )
         },
-        |(full, simple_canvas, band_atoms), (band, (full_out, simple_out))| {
+        |(full, simple_canvas, band_atoms), (band, mut out)| {
             let first_row = band * BAND_ROWS;
             let rows = (size - first_row).min(BAND_ROWS);
             full.reset(first_row, rows);
@@ -124,22 +167,31 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, simple: bool) -> Sketch {
             radsort::sort_by_key(band_atoms, |a: &ProjectedAtom| a.depth);
             for a in band_atoms.iter() {
                 let disc = Disc::new(a, scene.d_max, mode);
-                paint_disc(&disc, full, simple_canvas.as_mut());
+                paint_disc(&disc, a.group, full, simple_canvas.as_mut());
             }
-            full.write_into(full_out);
-            if let (Some(canvas), Some(out)) = (simple_canvas.as_ref(), simple_out) {
-                canvas.write_into(out);
+            full.write_into(out.full);
+            if let Some(o) = out.coverage {
+                full.write_coverage_into(o);
+            }
+            if let Some(canvas) = simple_canvas.as_ref() {
+                if let Some(o) = out.simple {
+                    canvas.write_into(o);
+                }
+                canvas.write_groups_into(&mut out.masks);
             }
         },
     );
     Sketch {
         full: full_img,
         simple: simple_img,
+        coverage: coverage_img,
+        masks,
     }
 }
 
-/// Paints one atom's part within the current band.
-fn paint_disc(disc: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
+/// Paints one atom's part within the current band; `group` is its
+/// selection group (0: none), credited in the simple canvas.
+fn paint_disc(disc: &Disc, group: u8, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
     let width = full.width;
     let (outer, solid) = disc.outer_and_solid_radius();
     let band_end = full.first_row + full.rows;
@@ -181,7 +233,10 @@ fn paint_disc(disc: &Disc, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
             canvas.for_each_open(row, lo, hi, |canvas: &mut Canvas, x: usize| {
                 let dx = x as f32 + 0.5 - disc.cx;
                 let alpha = coverage(disc.radii[0], (dx * dx + dy_sq).sqrt());
-                canvas.add_under(x, row, disc.colors[0].map(|v| v * alpha), alpha);
+                let shown = canvas.add_under(x, row, disc.colors[0].map(|v| v * alpha), alpha);
+                if group != 0 {
+                    canvas.credit(x, row, group, shown);
+                }
             });
         }
     }

@@ -16,10 +16,15 @@ fn atom(el: &str, x: f32, y: f32, z: f32) -> SceneAtom {
         radius: geometry::vdw_radius(element.as_str()),
         element,
         class: ElementClass::of(element.as_str()),
+        index: 0,
     }
 }
 
-fn scene(size: u32, atoms: Vec<SceneAtom>) -> Scene {
+/// A scene of `atoms` (frame atom i is `atoms[i]`).
+fn scene(size: u32, mut atoms: Vec<SceneAtom>) -> Scene {
+    for (i, a) in atoms.iter_mut().enumerate() {
+        a.index = i as u32;
+    }
     let d_max = atoms.iter().map(|a| a.pos.length()).fold(0.0, f32::max);
     Scene {
         projection: geometry::Projection::new(size),
@@ -44,7 +49,7 @@ fn px(img: &RgbImage, x: u32, y: u32) -> [u8; 3] {
 #[test]
 fn one_atom_hand_computed() {
     let s = scene(1024, vec![atom("C", 0.0, 0.0, 200.9458)]);
-    let sk = draw(&s, SketchMode::Precise, true);
+    let sk = draw(&s, SketchMode::Precise, &Layers::simple());
     let img = &sk.full;
     assert_eq!(px(img, 512, 512), [255, 255, 253]);
     assert_eq!(px(img, 511, 511), [255, 255, 253]);
@@ -83,8 +88,18 @@ fn near_atom_paints_over_far_atom() {
     // O at z=100 centred; C at z=120, 2 Å right.
     let o = atom("O", 0.0, 0.0, 100.0);
     let c = atom("C", 2.0, 0.0, 120.0);
-    let a = draw(&scene(256, vec![o, c]), SketchMode::Precise, false).full;
-    let b = draw(&scene(256, vec![c, o]), SketchMode::Precise, false).full;
+    let a = draw(
+        &scene(256, vec![o, c]),
+        SketchMode::Precise,
+        &Layers::default(),
+    )
+    .full;
+    let b = draw(
+        &scene(256, vec![c, o]),
+        SketchMode::Precise,
+        &Layers::default(),
+    )
+    .full;
     assert_eq!(a, b);
     // d_max = |(2, 0, 120)| = 120.01667; O core blue
     // = 255·(100 − 1.52·√(8/9))/120.01667 = 209.43 → 209.
@@ -103,9 +118,12 @@ fn near_atom_paints_over_far_atom() {
 
 #[test]
 fn off_canvas_atoms_do_not_change_the_image() {
-    let frame = |pts: &[[f32; 3]]| crate::structure::Frame {
-        positions: pts.iter().map(|p| Vec3::from_array(*p)).collect(),
-        elements: pts.iter().map(|_| Element::new("C").unwrap()).collect(),
+    let frame = |pts: &[[f32; 3]]| {
+        let mut f = crate::structure::Frame::default();
+        for p in pts {
+            f.push(Vec3::from_array(*p), Element::new("C").unwrap(), "A", 1);
+        }
+        f
     };
     let v = Viewport::default();
     // Two atoms symmetric about the centroid, plus a far-away pair whose
@@ -124,8 +142,8 @@ fn off_canvas_atoms_do_not_change_the_image() {
     assert_eq!(with.atoms_off_canvas, 2);
     assert_eq!(base.atoms_off_canvas, 0);
     assert_eq!(base.d_max, with.d_max);
-    let a = draw(&base, SketchMode::Precise, false).full;
-    let b = draw(&with, SketchMode::Precise, false).full;
+    let a = draw(&base, SketchMode::Precise, &Layers::default()).full;
+    let b = draw(&with, SketchMode::Precise, &Layers::default()).full;
     assert_eq!(a, b);
 }
 
@@ -137,7 +155,7 @@ fn compat_truncates_centres_and_floors_radii() {
     let z = 100.0;
     let x = (100.9 - 128.0) * z / p.focal_px;
     let s = scene(256, vec![atom("N", x, 0.0, z)]);
-    let img = draw(&s, SketchMode::Compat, false).full;
+    let img = draw(&s, SketchMode::Compat, &Layers::default()).full;
     // r = 1.55/100·354.625 = 5.497 → outer disc radius 5, core 1.
     // Symmetric about x = 100 (pixels 99 and 100 straddle it).
     assert_eq!(px(&img, 99, 128), px(&img, 100, 128));
@@ -150,6 +168,128 @@ fn compat_truncates_centres_and_floors_radii() {
         "{ring:?}"
     );
     // Precise mode keeps the sub-pixel centre instead.
-    let precise = draw(&s, SketchMode::Precise, false).full;
+    let precise = draw(&s, SketchMode::Precise, &Layers::default()).full;
     assert_ne!(px(&precise, 95, 128), px(&precise, 106, 128));
+}
+
+/// The coverage layer is each pixel's anti-aliased area coverage, exactly
+/// as the disc is drawn: for one atom, clamp(r − d + ½) at every pixel,
+/// and nonzero exactly where the sketch is.
+#[test]
+fn coverage_is_the_discs_area_coverage() {
+    let s = scene(1024, vec![atom("C", 0.0, 0.0, 200.9458)]);
+    let layers = Layers {
+        coverage: true,
+        ..Layers::default()
+    };
+    let sk = draw(&s, SketchMode::Precise, &layers);
+    let cov = sk.coverage.as_ref().unwrap();
+    // r = 12.000 px about (512, 512) (see one_atom_hand_computed).
+    let r = 1.7 / 200.9458 * s.projection.focal_px;
+    for y in 490..534 {
+        for x in 490..534 {
+            let d = ((x as f32 + 0.5 - 512.0).powi(2) + (y as f32 + 0.5 - 512.0).powi(2)).sqrt();
+            let want = ((r - d + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8;
+            let got = cov.get_pixel(x, y).0[0];
+            assert!(got.abs_diff(want) <= 1, "({x}, {y}): {got} vs {want}");
+        }
+    }
+    assert_eq!(cov.get_pixel(512, 512).0[0], 255);
+    // 11.51 px out: 0.99 covered.
+    assert_eq!(cov.get_pixel(523, 512).0[0], 252);
+    assert_eq!(cov.get_pixel(524, 512).0[0], 0);
+    for (c, p) in cov.pixels().zip(sk.full.pixels()) {
+        assert_eq!(c.0[0] == 0, p.0 == [0, 0, 0]);
+    }
+    // Nothing asked, nothing drawn.
+    let plain = draw(&s, SketchMode::Precise, &Layers::default());
+    assert!(plain.coverage.is_none() && plain.simple.is_none() && plain.masks.is_empty());
+}
+
+/// A selection group's mask is the coverage of its atoms in the simple
+/// sketch, in front of the rest: alone it equals the coverage of a sketch
+/// of just those atoms; where a nearer atom of another group hides it, it
+/// is gone; and the masks add up to the whole coverage.
+#[test]
+fn group_masks_are_the_visible_coverage_of_their_atoms() {
+    // Group 1: two carbons left and right; group 2: an oxygen in front of
+    // the right one, overlapping it; the middle nitrogen in no group.
+    let atoms = vec![
+        atom("C", -6.0, 0.0, 60.0),
+        atom("C", 6.0, 0.0, 60.0),
+        atom("O", 7.0, 0.5, 50.0),
+        atom("N", 0.0, 4.0, 60.0),
+    ];
+    let groups = [1u8, 1, 2, 0];
+    let layers = Layers {
+        coverage: true,
+        groups: Some(Groups {
+            of_atom: &groups,
+            count: 2,
+        }),
+        ..Layers::default()
+    };
+    let sk = draw(&scene(256, atoms.clone()), SketchMode::Precise, &layers);
+    assert!(sk.simple.is_some(), "masks come with the simple sketch");
+    let [m1, m2] = [&sk.masks[0], &sk.masks[1]];
+    let coverage_of = |picked: &[usize]| {
+        let only = picked.iter().map(|&i| atoms[i]).collect();
+        let l = Layers {
+            coverage: true,
+            ..Layers::default()
+        };
+        draw(&scene(256, only), SketchMode::Precise, &l)
+            .coverage
+            .unwrap()
+    };
+    let left = coverage_of(&[0]);
+    let right = coverage_of(&[1]);
+    let front = coverage_of(&[2]);
+    let all = sk.coverage.as_ref().unwrap();
+    let (mut hidden, mut shown) = (0, 0);
+    for (x, y, p) in m1.enumerate_pixels() {
+        let (m1, m2) = (p.0[0], m2.get_pixel(x, y).0[0]);
+        let (l, r, f) = (
+            left.get_pixel(x, y).0[0],
+            right.get_pixel(x, y).0[0],
+            front.get_pixel(x, y).0[0],
+        );
+        // The oxygen is nearest: its mask is its own coverage everywhere.
+        assert!(m2.abs_diff(f) <= 1, "({x}, {y}): {m2} vs {f}");
+        if x < 128 {
+            // The left carbon overlaps nothing but the nitrogen's far side.
+            assert!(m1 <= l.saturating_add(1), "({x}, {y})");
+        }
+        if f == 255 && r > 0 {
+            assert_eq!(m1, 0, "({x}, {y}): hidden by the oxygen");
+            hidden += 1;
+        }
+        if f == 0 && r == 255 {
+            assert!(m1 >= 254, "({x}, {y}): {m1}");
+            shown += 1;
+        }
+        // The nitrogen is in no group: masks never exceed the coverage.
+        assert!(m1 as u16 + m2 as u16 <= all.get_pixel(x, y).0[0] as u16 + 2);
+    }
+    assert!(hidden > 20 && shown > 20, "hidden {hidden}, shown {shown}");
+    // Where only group atoms are, the masks add up to the coverage.
+    let no_n = draw(
+        &scene(256, atoms[..3].to_vec()),
+        SketchMode::Precise,
+        &layers,
+    );
+    for ((a, b), c) in no_n.masks[0]
+        .pixels()
+        .zip(no_n.masks[1].pixels())
+        .zip(no_n.coverage.as_ref().unwrap().pixels())
+    {
+        assert!((a.0[0] as i32 + b.0[0] as i32 - c.0[0] as i32).abs() <= 1);
+    }
+    // The left carbon alone in its region: mask = its own coverage.
+    for (x, y, p) in m1.enumerate_pixels().filter(|(x, _, _)| *x < 110) {
+        assert!(
+            p.0[0].abs_diff(left.get_pixel(x, y).0[0]) <= 1,
+            "({x}, {y})"
+        );
+    }
 }

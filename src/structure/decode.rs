@@ -1,16 +1,19 @@
-//! Decoding input bytes to text (gzip, size limit, binary rejection,
-//! Latin-1 tolerance) and telling PDB from mmCIF by content, not file name.
+//! Decoding input bytes: gzip and the size limit for every format, then for
+//! text formats binary rejection and Latin-1 tolerance, and telling PDB
+//! from mmCIF by content, not file name (BinaryCIF: `bcif::is_binary_cif`).
 
+use std::borrow::Cow;
 use std::io::Read;
 
 use super::Format;
 use crate::error::StructureError;
 
-pub(super) fn decode_text(
-    bytes: &[u8],
+/// The input, gunzipped if it is gzip, within `max_bytes`.
+pub(super) fn decompress<'b>(
+    bytes: &'b [u8],
     source: &str,
     max_bytes: usize,
-) -> Result<String, StructureError> {
+) -> Result<Cow<'b, [u8]>, StructureError> {
     let raw = if bytes.starts_with(&[0x1f, 0x8b]) {
         let mut out = Vec::new();
         let mut dec = flate2::read::MultiGzDecoder::new(bytes).take(max_bytes as u64 + 1);
@@ -19,9 +22,9 @@ pub(super) fn decode_text(
                 source_name: source.to_string(),
                 message: e.to_string(),
             })?;
-        out
+        Cow::Owned(out)
     } else {
-        bytes.to_vec()
+        Cow::Borrowed(bytes)
     };
     if raw.len() > max_bytes {
         return Err(StructureError::TooLarge {
@@ -29,14 +32,20 @@ pub(super) fn decode_text(
             limit_bytes: max_bytes,
         });
     }
+    Ok(raw)
+}
+
+/// Decompressed bytes of a text format as text.
+pub(super) fn text(raw: Cow<[u8]>, source: &str) -> Result<String, StructureError> {
     if raw.contains(&0) {
         return Err(StructureError::NotAStructure {
             source_name: source.to_string(),
-            detail: "the content is binary, not PDB or mmCIF text".into(),
+            detail: "the content is binary, and not BinaryCIF (a MessagePack map with dataBlocks)"
+                .into(),
         });
     }
     // Some old files carry Latin-1 in REMARK lines; coordinates are ASCII.
-    Ok(match String::from_utf8(raw) {
+    Ok(match String::from_utf8(raw.into_owned()) {
         Ok(s) => s,
         Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
     })

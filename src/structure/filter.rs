@@ -170,8 +170,11 @@ impl Pass<'_> {
                 continue;
             }
             let p = self.position(chain, residue, conformer, atom)?;
-            frame.positions.push(p);
-            frame.elements.push(element);
+            // Sequence numbers beyond i32 occur in no real file; saturate.
+            let number = residue
+                .serial_number()
+                .clamp(i32::MIN as isize, i32::MAX as isize);
+            frame.push(p, element, chain.id(), number as i32);
             if frame.positions.len() > self.limits.max_atoms {
                 return Err(StructureError::TooManyAtoms {
                     source_name: self.source.to_string(),

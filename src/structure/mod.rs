@@ -1,5 +1,6 @@
-//! Structure input: PDB or mmCIF (plain or gzip) → frames of atom positions
-//! and elements, after the user's filters. Parsing is done by `pdbtbx`; this
+//! Structure input: PDB, mmCIF or BinaryCIF (plain or gzip) → frames of
+//! atom positions and elements, after the user's filters. Parsing is done by
+//! `pdbtbx` (BinaryCIF is decoded here into pdbtbx's structure); this
 //! module adds what real files need on top: content-based format detection,
 //! element inference for files without an element column, one conformer per
 //! residue, and typed errors that say which file and where.
@@ -14,12 +15,18 @@
 //!   residues, polymer membership);
 //! - `decode.rs`: bytes → text (gzip, size limit, binary) and
 //!   [`detect_format`];
+//! - `bcif.rs`: BinaryCIF: [`is_binary_cif`], MessagePack and the column
+//!   encodings → the `_atom_site` columns;
+//! - `bcif_atoms.rs`: those columns → pdbtbx's structure, as pdbtbx's
+//!   mmCIF reader maps the atom_site loop;
 //! - `pdb_text.rs`: PDB column patching before pdbtbx sees the text;
 //! - `pdbtbx_adapter.rs`: the pdbtbx call, its errors and its panic hook;
 //! - `filter.rs`: models → frames under the filters, with the counts;
 //! - `frames.rs`: [`Frame`];
 //! - `inspect.rs`: [`inspect`], a summary for the `inspect` command.
 
+mod bcif;
+mod bcif_atoms;
 mod decode;
 mod elements;
 mod filter;
@@ -33,6 +40,7 @@ use serde::Serialize;
 
 use crate::error::StructureError;
 
+pub use bcif::is_binary_cif;
 pub use decode::detect_format;
 pub use elements::{Element, ElementClass, infer_element, vdw_radius};
 pub use frames::Frame;
@@ -94,6 +102,8 @@ pub const MAX_ABS_COORDINATE: f32 = 1.0e5;
 pub enum Format {
     Pdb,
     Mmcif,
+    /// BinaryCIF (MessagePack-encoded mmCIF columns).
+    Bcif,
 }
 
 /// What loading did, for logs, headers and the user.
@@ -139,24 +149,32 @@ impl Structure {
         Structure::from_bytes(&bytes, &source, filters, limits)
     }
 
-    /// Parses structure bytes (PDB or mmCIF, plain or gzip).
+    /// Parses structure bytes (PDB, mmCIF or BinaryCIF, plain or gzip).
     pub fn from_bytes(
         bytes: &[u8],
         source: &str,
         filters: &Filters,
         limits: &LoadLimits,
     ) -> Result<Structure, StructureError> {
-        let text = decode::decode_text(bytes, source, limits.max_bytes)?;
-        let format = detect_format(&text).ok_or_else(|| StructureError::NotAStructure {
-            source_name: source.to_string(),
-            detail: decode::describe_first_line(&text),
-        })?;
+        let data = decode::decompress(bytes, source, limits.max_bytes)?;
         let mut report = LoadReport::default();
-        let text = match format {
-            Format::Pdb => pdb_text::sanitize_pdb(&text, source, &mut report.elements_guessed)?,
-            Format::Mmcif => text,
+        let (format, pdb) = if is_binary_cif(&data) {
+            (Format::Bcif, bcif::read(&data, source, limits.max_bytes)?)
+        } else {
+            let text = decode::text(data, source)?;
+            let format = detect_format(&text).ok_or_else(|| StructureError::NotAStructure {
+                source_name: source.to_string(),
+                detail: decode::describe_first_line(&text),
+            })?;
+            let text = match format {
+                Format::Pdb => pdb_text::sanitize_pdb(&text, source, &mut report.elements_guessed)?,
+                Format::Mmcif | Format::Bcif => text,
+            };
+            (
+                format,
+                pdbtbx_adapter::parse_with_pdbtbx(&text, format, source)?,
+            )
         };
-        let pdb = pdbtbx_adapter::parse_with_pdbtbx(&text, format, source)?;
         report.warnings = pdb.1;
         let frames = filter::collect_frames(&pdb.0, filters, limits, source, &mut report)?;
         report.atoms_kept = frames[0].len();

@@ -17,7 +17,8 @@ pub(super) fn parse_with_pdbtbx(
     opts.set_level(pdbtbx::StrictnessLevel::Loose)
         .set_format(match format {
             Format::Pdb => pdbtbx::Format::Pdb,
-            Format::Mmcif => pdbtbx::Format::Mmcif,
+            // BinaryCIF is not text: bcif_atoms.rs builds its PDB.
+            Format::Mmcif | Format::Bcif => pdbtbx::Format::Mmcif,
         });
     // pdbtbx panics on a few malformed inputs; a panic must never reach the
     // user, so it becomes a parse error (and is kept off stderr).
