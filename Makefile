@@ -12,7 +12,7 @@ TEST_MODEL := target/test-model
 
 export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
 
-.PHONY: setup system-deps container-deps image image-test build run test test-model test-web test-k8s test-training corpus dataset dataset-1024 train export lint bench clean
+.PHONY: setup system-deps container-deps image image-test build run test test-model test-web test-k8s test-training corpus dataset dataset-1024 train export lint bench clean test-bad-inputs
 
 # Python environment: the ONNX Runtime shared library (PyPI wheel) that the
 # Rust crate loads at run time, its OpenVINO EP plugin (the fast path), and
@@ -103,9 +103,15 @@ test: setup lint test-model
 	$(BIN) verify --models $(TEST_MODEL)
 	$(BIN) verify --models models
 	$(MAKE) test-web
+	$(MAKE) test-bad-inputs
 	$(MAKE) test-k8s
 	$(MAKE) test-training
 	$(MAKE) image-test
+
+# The bad-input corpus (tests/bad_inputs): 300+ malformed files, options,
+# IDs and bodies, each a 4xx problem+json naming its cause.
+test-bad-inputs: build
+	$(VPY) -m pytest -q -p no:cacheprovider tests/bad_inputs
 
 # The web page (GET /) in headless Debian chromium, driven by selenium.
 test-web: build

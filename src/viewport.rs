@@ -118,7 +118,11 @@ impl Viewport {
     /// Parses and validates a viewport JSON string.
     pub fn parse(json: &str) -> Result<Viewport, ViewportError> {
         let spec: ViewportSpec =
-            serde_json::from_str(json).map_err(|e| ViewportError::Json(e.to_string()))?;
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(json))
+                .map_err(|e| match e.path().to_string().as_str() {
+                    "." | "?" => ViewportError::Json(e.inner().to_string()),
+                    field => ViewportError::Json(format!("field `{field}`: {}", e.inner())),
+                })?;
         Viewport::from_spec(&spec)
     }
 

@@ -16,7 +16,7 @@ use sha2::{Digest, Sha256};
 use super::Shared;
 use super::fetch::StructureId;
 use super::handlers::parse_post;
-use super::options::{Job, Query, RenderOptions};
+use super::options::{self, Job, Query, RenderOptions};
 use super::problem::Problem;
 use super::render::{self, Source};
 use crate::geometry::{self, CLOSEST_Z, FOCAL_PX_AT_1024};
@@ -144,8 +144,7 @@ pub async fn post(State(state): State<Shared>, req: Request) -> Response {
 /// `GET /v1/atoms?pdb_id=…`: the same by ID.
 pub async fn get(State(state): State<Shared>, RawQuery(query): RawQuery) -> Response {
     let r = async {
-        let q: Query = serde_urlencoded::from_str(query.as_deref().unwrap_or(""))
-            .map_err(|e| Problem::invalid_options(format!("query: {e}")))?;
+        let q: Query = options::parse_query(query.as_deref())?;
         let (id, opts) = q.into_parts();
         respond(state, Source::Id(StructureId::parse(&id)?), opts).await
     };

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::Shared;
 use super::fetch::StructureId;
 use super::jobs;
-use super::options::{JsonRequest, Query, RenderOptions};
+use super::options::{self, Query, RenderOptions};
 use super::problem::Problem;
 use super::render::{self, Source};
 
@@ -37,8 +37,7 @@ pub async fn render_get(
     RawQuery(query): RawQuery,
 ) -> Response {
     let result = async {
-        let q: Query = serde_urlencoded::from_str(query.as_deref().unwrap_or(""))
-            .map_err(|e| Problem::invalid_options(format!("query: {e}")))?;
+        let q: Query = options::parse_query(query.as_deref())?;
         let (id, opts) = q.into_parts();
         let id = StructureId::parse(&id)?;
         let job = opts.validate(state.config.max_size)?;
@@ -137,9 +136,8 @@ pub(crate) async fn parse_post(
     let (parts, body) = req.into_parts();
     let bytes = read_body(state, body).await?;
     if ctype.starts_with("application/json") {
-        let r: JsonRequest = serde_json::from_slice(&bytes)
-            .map_err(|e| Problem::bad_request(format!("JSON body: {e}")))?;
-        let source = match (r.pdb_id, r.structure) {
+        let (pdb_id, structure, options) = options::parse_json_request(&bytes)?;
+        let source = match (pdb_id, structure) {
             (Some(id), None) => Source::Id(StructureId::parse(&id)?),
             (None, Some(text)) => Source::Upload {
                 name: "structure".into(),
@@ -151,14 +149,13 @@ pub(crate) async fn parse_post(
                 ));
             }
         };
-        return Ok((source, r.options));
+        return Ok((source, options));
     }
     if ctype.starts_with("multipart/form-data") {
         let (name, bytes, options) =
             read_multipart(Request::from_parts(parts, Body::from(bytes))).await?;
         let options = match options {
-            Some(data) => serde_json::from_slice(&data)
-                .map_err(|e| Problem::invalid_options(format!("options part: {e}")))?,
+            Some(data) => options::parse_json(&data, "options part", Problem::invalid_options)?,
             None => RenderOptions::default(),
         };
         return Ok((Source::Upload { name, bytes }, options));
@@ -186,9 +183,7 @@ pub async fn animation_post(
         let ctype = content_type(&req);
         // The error names the field (e.g. `animation.kind`).
         let parse = |data: &[u8], what: &str| -> Result<jobs::AnimationRequest, Problem> {
-            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_slice(data)).map_err(|e| {
-                Problem::invalid_options(format!("{what}, field `{}`: {}", e.path(), e.inner()))
-            })
+            options::parse_json(data, what, Problem::invalid_options)
         };
         let (source, r) = if ctype.starts_with("multipart/form-data") {
             let (parts, body) = req.into_parts();

@@ -13,6 +13,61 @@ use crate::viewport::Viewport;
 
 pub use crate::pipeline::{DEFAULT_SIZE, DEFAULT_STYLE};
 
+/// Deserializes JSON, naming the field of an error (``options part, field
+/// `waters`: invalid type…``) so a client can tell what to change.
+pub fn parse_json<T: serde::de::DeserializeOwned>(
+    data: &[u8],
+    what: &str,
+    problem: fn(String) -> Problem,
+) -> Result<T, Problem> {
+    let mut de = serde_json::Deserializer::from_slice(data);
+    let value = serde_path_to_error::deserialize(&mut de)
+        .map_err(|e| problem(field_error(what, e.path(), e.inner())))?;
+    de.end().map_err(|e| problem(format!("{what}: {e}")))?;
+    Ok(value)
+}
+
+/// A JSON render body: `pdb_id` or inline `structure`, and the options.
+/// The options are read from the rest of the object (not through serde's
+/// `flatten`, which loses the field name of an error).
+pub fn parse_json_request(
+    data: &[u8],
+) -> Result<(Option<String>, Option<String>, RenderOptions), Problem> {
+    let value: serde_json::Value = parse_json(data, "JSON body", Problem::bad_request)?;
+    let serde_json::Value::Object(mut fields) = value else {
+        return Err(Problem::bad_request(
+            "JSON body: expected an object with `pdb_id` or `structure` and render options",
+        ));
+    };
+    let mut text = |key: &str| match fields.remove(key) {
+        None => Ok(None),
+        Some(serde_json::Value::String(s)) => Ok(Some(s)),
+        Some(other) => Err(Problem::bad_request(format!(
+            "JSON body, field `{key}`: expected a string, got {other}"
+        ))),
+    };
+    let (pdb_id, structure) = (text("pdb_id")?, text("structure")?);
+    let options = serde_path_to_error::deserialize(serde_json::Value::Object(fields))
+        .map_err(|e| Problem::bad_request(field_error("JSON body", e.path(), e.inner())))?;
+    Ok((pdb_id, structure, options))
+}
+
+/// The same for a URL query (`?size=big` → ``query, field `size`: …``).
+pub fn parse_query<T: serde::de::DeserializeOwned>(query: Option<&str>) -> Result<T, Problem> {
+    let q = query.unwrap_or("").as_bytes();
+    serde_path_to_error::deserialize(serde_urlencoded::Deserializer::new(form_urlencoded::parse(
+        q,
+    )))
+    .map_err(|e| Problem::invalid_options(field_error("query", e.path(), e.inner())))
+}
+
+fn field_error(what: &str, path: &serde_path_to_error::Path, e: &dyn std::fmt::Display) -> String {
+    match path.to_string().as_str() {
+        "." | "?" => format!("{what}: {e}"),
+        field => format!("{what}, field `{field}`: {e}"),
+    }
+}
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Output {
@@ -49,16 +104,6 @@ pub struct RenderOptions {
     pub format: Option<String>,
     /// JPEG quality.
     pub quality: Option<u32>,
-}
-
-/// JSON request body: a structure (by ID or inline text) plus options.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct JsonRequest {
-    pub pdb_id: Option<String>,
-    pub structure: Option<String>,
-    #[serde(flatten)]
-    pub options: RenderOptions,
 }
 
 /// GET query: the same options, flat (viewport as JSON text, chains

@@ -26,15 +26,14 @@ def free_port() -> int:
 
 
 class Service_:
-    """`prot2prot serve` with the bundled models on a free loopback port."""
+    """`prot2prot serve` (the bundled models unless `models`) on a free loopback port."""
 
-    def __init__(self, *extra: str):
+    def __init__(self, *extra: str, models: Path = ROOT / "models"):
         self.port = free_port()
         self.base = f"http://127.0.0.1:{self.port}"
         self.log = open(ROOT / "target/web-service.log", "w")
         self.proc = subprocess.Popen(
-            [str(BIN), "serve", "--bind", f"127.0.0.1:{self.port}", "--models", str(ROOT / "models"),
-             "--offline", *extra],
+            [str(BIN), "serve", "--bind", f"127.0.0.1:{self.port}", "--models", str(models), *extra],
             cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT,
         )
         deadline = time.time() + 120

@@ -240,3 +240,23 @@ def test_colour_by_chain_and_a_transparent_background(service, page):
     # Corners are empty: alpha 0 there.
     assert shown.getpixel((0, 0))[3] == 0
     d.save_screenshot(str(SHOTS / "page-transparent.png"))
+
+
+def test_the_model_slider_renders_another_model_of_an_ensemble(service, page):
+    d = page
+    nmr = (ROOT / "../shared/structures/frames/2juy_nmr_24models.pdb").resolve()
+    d.find_element(By.ID, "size").send_keys("256")
+    d.find_element(By.ID, "file").send_keys(str(nmr))
+    n = wait_rendered(d)
+    slider = d.find_element(By.ID, "frame")
+    assert slider.is_displayed() and slider.get_attribute("max") == "23"
+    for _ in range(5):
+        slider.send_keys(Keys.ARROW_RIGHT)  # keyboard: each step is a change
+    n = wait_rendered(d, n)
+    wait_for(lambda: body_attr(d, "state") == "rendered" and "frame=5" in d.current_url, 30, "model 6")
+    assert d.find_element(By.ID, "frame-out").text == "6 / 24"
+    reported = json.loads(d.find_element(By.ID, "viewport").get_attribute("value"))
+    style = d.find_element(By.ID, "style").get_attribute("value")
+    status, png, _ = api_render(service, nmr, {"style": style, "size": 256, "viewport": reported, "frame": 5})
+    assert status == 200
+    wait_for(lambda: pixels(shown_image(d)) == pixels(png), 30, "the page to show model 6 as the API renders it")
