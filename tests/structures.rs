@@ -524,3 +524,32 @@ fn damaged_binary_cif_never_panics() {
         let _ = bytes(&bad, "bad.bcif");
     }
 }
+
+/// An NMR ensemble as RCSB writes mmCIF (atom ids count on across models,
+/// which pdbtbx takes for models that differ) loads model by model, with
+/// the same frames as the PDB file it was made from
+/// (tests/data/make_nmr_cif.py).
+#[test]
+fn an_mmcif_ensemble_numbered_across_models_loads_every_model() {
+    let cif = Structure::from_path(
+        &common::root().join("tests/data/2juy_3models.cif.gz"),
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    let pdb = load("frames/2juy_nmr_24models.pdb", &Filters::default()).unwrap();
+    assert_eq!(cif.frames.len(), 3);
+    for k in 0..3 {
+        let (a, b) = (&cif.frames[k], &pdb.frames[k]);
+        assert_eq!(a.len(), b.len(), "model {}", k + 1);
+        assert_eq!(a.elements, b.elements, "model {}", k + 1);
+        let worst = a
+            .positions
+            .iter()
+            .zip(&b.positions)
+            .map(|(p, q)| (*p - *q).abs().max_element())
+            .fold(0.0f32, f32::max);
+        assert!(worst < 1e-3, "model {}: {worst} Å", k + 1);
+    }
+    assert_ne!(cif.frames[0].positions, cif.frames[1].positions);
+}

@@ -44,10 +44,18 @@ pub(super) fn parse_with_pdbtbx(
                 .iter()
                 .find(|e| e.fails(pdbtbx::StrictnessLevel::Loose))
                 .or(errors.first());
-            if format == Format::Pdb
-                && first.is_some_and(|e| e.short_description() == MODELS_DIFFER)
-            {
-                return parse_models_separately(text, source);
+            if first.is_some_and(|e| e.short_description() == MODELS_DIFFER) {
+                match format {
+                    Format::Pdb => return parse_models_separately(text, source),
+                    // RCSB numbers atoms on across models, so every ensemble
+                    // "differs"; each model parses on its own.
+                    Format::Mmcif => {
+                        if let Some(docs) = mmcif_models(text) {
+                            return merge_models(&docs, Format::Mmcif, source);
+                        }
+                    }
+                    Format::Bcif => {}
+                }
             }
             if first.is_some_and(|e| e.short_description() == "No Atoms") {
                 return Err(StructureError::NoAtoms {
@@ -88,11 +96,98 @@ fn parse_models_separately(
         }
     }
     blocks.extend(current.take().filter(|b| !b.trim().is_empty()));
+    merge_models(&blocks, Format::Pdb, source)
+}
+
+/// Splits mmCIF text into one document per model: the `_atom_site` loop's
+/// header with that model's rows (`pdbx_PDB_model_num`), in file order.
+/// `None` when the loop cannot be split row by row (a row over several
+/// lines, no model column), so the caller reports the parser's error.
+fn mmcif_models(text: &str) -> Option<Vec<String>> {
+    let lines: Vec<&str> = text.lines().collect();
+    let start = lines
+        .iter()
+        .position(|l| l.trim_start().starts_with("_atom_site."))?;
+    let tags: Vec<&str> = lines[start..]
+        .iter()
+        .take_while(|l| l.trim_start().starts_with("_atom_site."))
+        .map(|l| l.trim())
+        .collect();
+    let model_col = tags
+        .iter()
+        .position(|t| *t == "_atom_site.pdbx_PDB_model_num")?;
+    let header = format!("data_models\nloop_\n{}\n", tags.join("\n"));
+    let mut models: Vec<(String, String)> = Vec::new();
+    for line in &lines[start + tags.len()..] {
+        let t = line.trim_start();
+        if t.is_empty() {
+            continue;
+        }
+        if t.starts_with('#')
+            || t.starts_with('_')
+            || t.starts_with("loop_")
+            || t.starts_with("data_")
+        {
+            break;
+        }
+        let values = cif_tokens(line);
+        if values.len() != tags.len() {
+            return None;
+        }
+        let model = values[model_col];
+        match models.iter_mut().find(|(m, _)| m == model) {
+            Some((_, rows)) => {
+                rows.push_str(line);
+                rows.push('\n');
+            }
+            None => models.push((model.to_string(), format!("{header}{line}\n"))),
+        }
+    }
+    (models.len() > 1).then(|| models.into_iter().map(|(_, doc)| doc).collect())
+}
+
+/// The values of one mmCIF data line: whitespace-separated, with '…' and
+/// "…" quoting (a quote closes only before whitespace or the line's end).
+fn cif_tokens(line: &str) -> Vec<&str> {
+    let b = line.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i].is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        if b[i] == b'\'' || b[i] == b'"' {
+            let q = b[i];
+            i += 1;
+            while i < b.len()
+                && !(b[i] == q && (i + 1 == b.len() || b[i + 1].is_ascii_whitespace()))
+            {
+                i += 1;
+            }
+            i = (i + 1).min(b.len());
+        } else {
+            while i < b.len() && !b[i].is_ascii_whitespace() {
+                i += 1;
+            }
+        }
+        out.push(&line[start..i]);
+    }
+    out
+}
+
+/// Parses each model's text on its own and collects the models into one
+/// structure: every frame keeps its own atoms.
+fn merge_models(
+    blocks: &[String],
+    format: Format,
+    source: &str,
+) -> Result<(pdbtbx::PDB, usize), StructureError> {
     let mut merged: Option<pdbtbx::PDB> = None;
     let mut warnings = 0;
     for (k, block) in blocks.iter().enumerate() {
-        let (pdb, w) =
-            parse_with_pdbtbx(block, Format::Pdb, &format!("{source} (model {})", k + 1))?;
+        let (pdb, w) = parse_with_pdbtbx(block, format, &format!("{source} (model {})", k + 1))?;
         warnings += w;
         match merged.as_mut() {
             None => merged = Some(pdb),
@@ -148,4 +243,33 @@ fn format_pdbtbx_error(e: &pdbtbx::PDBError) -> String {
         msg.push_str(&format!(" ({context})"));
     }
     msg
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cif_values_split_on_whitespace_and_keep_quoted_primes() {
+        assert_eq!(
+            cif_tokens("HETATM 7 C \"C1'\" 'O5''x' A . 1.5"),
+            ["HETATM", "7", "C", "\"C1'\"", "'O5''x'", "A", ".", "1.5"]
+        );
+        assert_eq!(cif_tokens("  a  'b c'  "), ["a", "'b c'"]);
+        // An unterminated quote runs to the end of the line, never past it.
+        assert_eq!(cif_tokens("a 'b c"), ["a", "'b c"]);
+    }
+
+    #[test]
+    fn mmcif_rows_group_by_model_and_odd_loops_are_left_to_the_parser() {
+        let head =
+            "data_x\nloop_\n_atom_site.id\n_atom_site.type_symbol\n_atom_site.pdbx_PDB_model_num\n";
+        let docs = mmcif_models(&format!("{head}1 C 1\n2 N 1\n3 C 2\n#\n")).unwrap();
+        assert_eq!(docs.len(), 2);
+        assert!(docs[0].ends_with("1 C 1\n2 N 1\n") && docs[1].ends_with("3 C 2\n"));
+        // One model, a short row, or no model column: not split.
+        assert!(mmcif_models(&format!("{head}1 C 1\n")).is_none());
+        assert!(mmcif_models(&format!("{head}1 C 1\n2 N\n")).is_none());
+        assert!(mmcif_models("data_x\nloop_\n_atom_site.id\n1\n2\n").is_none());
+    }
 }
