@@ -1610,6 +1610,8 @@ async fn with_api_keys_v1_needs_a_bearer_key_and_keys_never_reach_the_log() {
     };
 
     let r = sketch().send().await.unwrap();
+    // Refused before its body is read: the connection closes, and says so.
+    assert_eq!(r.headers()["connection"], "close");
     assert_eq!(
         r.headers()["www-authenticate"],
         "Bearer realm=\"prot2prot\""
