@@ -1852,6 +1852,7 @@ async fn slow_clients_are_cut_off_by_the_header_and_body_timeouts() {
     }
     let text = String::from_utf8_lossy(&answer);
     assert!(text.starts_with("HTTP/1.1 408"), "{text}");
+    assert!(text.to_lowercase().contains("connection: close"), "{text}");
     assert!(
         text.contains("application/problem+json") && text.contains("1000 ms"),
         "{text}"

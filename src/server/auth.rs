@@ -73,23 +73,15 @@ impl ApiKeys {
     }
 }
 
-/// A refusal sent before the request body is read: the connection closes
-/// after it (and says so), so a client does not send its next request on a
-/// connection the server is about to drop.
-fn refuse(p: Problem) -> Response {
-    let mut r = p.into_response();
-    r.headers_mut()
-        .insert(header::CONNECTION, HeaderValue::from_static("close"));
-    r
-}
-
 fn unauthorized(detail: &str) -> Response {
-    let mut r = refuse(Problem::new(
+    // Sent before the body is read: `track` adds `Connection: close`.
+    let mut r = Problem::new(
         StatusCode::UNAUTHORIZED,
         "unauthorized",
         "API key required",
         detail,
-    ));
+    )
+    .into_response();
     r.headers_mut().insert(
         header::WWW_AUTHENTICATE,
         HeaderValue::from_static("Bearer realm=\"prot2prot\""),
@@ -130,12 +122,13 @@ pub async fn require_key(State(state): State<Shared>, req: Request, next: Next) 
             .auth_failures
             .with_label_values(&["rejected"])
             .inc();
-        return refuse(Problem::new(
+        return Problem::new(
             StatusCode::FORBIDDEN,
             "forbidden",
             "API key not accepted",
             "the key is not one of this service's keys; ask its operator for one",
-        ));
+        )
+        .into_response();
     }
     next.run(req).await
 }

@@ -100,7 +100,16 @@ async fn track(State(state): State<Shared>, req: Request, next: Next) -> Respons
         .map(|p| p.as_str().to_string())
         .unwrap_or_else(|| "unmatched".into());
     let t = Instant::now();
-    let resp = next.run(req).await;
+    let mut resp = next.run(req).await;
+    // These answers come before (or instead of) reading the whole body:
+    // the connection then closes, and says so, so that a client does not
+    // send its next request on a connection that is being dropped.
+    if matches!(resp.status().as_u16(), 401 | 403 | 408 | 413) {
+        resp.headers_mut().insert(
+            axum::http::header::CONNECTION,
+            HeaderValue::from_static("close"),
+        );
+    }
     let m = &state.metrics;
     m.requests
         .with_label_values(&[route.as_str(), resp.status().as_str()])
