@@ -74,7 +74,7 @@ impl ApiKeys {
 }
 
 fn unauthorized(detail: &str) -> Response {
-    // Sent before the body is read: `track` adds `Connection: close`.
+    // `track` adds `Connection: close` to refusals.
     let mut r = Problem::new(
         StatusCode::UNAUTHORIZED,
         "unauthorized",
@@ -94,43 +94,59 @@ pub async fn require_key(State(state): State<Shared>, req: Request, next: Next) 
     let Some(keys) = &state.api_keys else {
         return next.run(req).await;
     };
-    let Some(value) = req.headers().get(header::AUTHORIZATION) else {
+    let Some(refusal) = check(&state, keys, &req) else {
+        return next.run(req).await;
+    };
+    // Read (and drop) the upload first, within the body limits: a client
+    // still sending its file would otherwise meet a closed connection (a
+    // broken pipe) instead of this answer.
+    let limit = state.config.max_body_bytes;
+    let _ = tokio::time::timeout(
+        state.config.body_read_timeout(),
+        axum::body::to_bytes(req.into_body(), limit),
+    )
+    .await;
+    refusal
+}
+
+/// The refusal of a request without an accepted key, if it is refused.
+fn check(state: &Shared, keys: &ApiKeys, req: &Request) -> Option<Response> {
+    let failed = |reason: &str| {
         state
             .metrics
             .auth_failures
-            .with_label_values(&["missing"])
-            .inc();
-        return unauthorized(
+            .with_label_values(&[reason])
+            .inc()
+    };
+    let Some(value) = req.headers().get(header::AUTHORIZATION) else {
+        failed("missing");
+        return Some(unauthorized(
             "send `Authorization: Bearer <key>`; this service requires an API key",
-        );
+        ));
     };
     let token = value.to_str().ok().and_then(|v| {
         v.strip_prefix("Bearer ")
             .or_else(|| v.strip_prefix("bearer "))
     });
     let Some(token) = token else {
-        state
-            .metrics
-            .auth_failures
-            .with_label_values(&["malformed"])
-            .inc();
-        return unauthorized("the Authorization header must be `Bearer <key>`");
+        failed("malformed");
+        return Some(unauthorized(
+            "the Authorization header must be `Bearer <key>`",
+        ));
     };
-    if !keys.accepts(token.trim()) {
-        state
-            .metrics
-            .auth_failures
-            .with_label_values(&["rejected"])
-            .inc();
-        return Problem::new(
+    if keys.accepts(token.trim()) {
+        return None;
+    }
+    failed("rejected");
+    Some(
+        Problem::new(
             StatusCode::FORBIDDEN,
             "forbidden",
             "API key not accepted",
             "the key is not one of this service's keys; ask its operator for one",
         )
-        .into_response();
-    }
-    next.run(req).await
+        .into_response(),
+    )
 }
 
 #[cfg(test)]
