@@ -149,16 +149,7 @@ pub async fn execute(
 
     let too_late = || {
         state.metrics.rejected.inc();
-        Problem::new(
-            StatusCode::SERVICE_UNAVAILABLE,
-            "deadline",
-            "Render deadline exceeded",
-            format!(
-                "not finished within {} ms; retry later",
-                state.config.deadline_ms
-            ),
-        )
-        .retry_after(2)
+        Problem::deadline(state.config.deadline_ms)
     };
     let permit = match tokio::time::timeout_at(
         deadline.into(),
@@ -199,14 +190,7 @@ pub async fn execute(
     });
     let finished = match tokio::time::timeout_at(deadline.into(), task).await {
         Ok(Ok(r)) => r?,
-        Ok(Err(join)) => {
-            return Err(Problem::new(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                "internal",
-                "Render failed",
-                format!("render task failed: {join}"),
-            ));
-        }
+        Ok(Err(join)) => return Err(Problem::internal(format!("render task failed: {join}"))),
         Err(_) => return Err(too_late()),
     };
     let finished = Finished {
