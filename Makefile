@@ -78,6 +78,10 @@ corpus: build training/.venv/.installed
 dataset-1024: build training/.venv/.installed
 	training/.venv/bin/python training/dataset/make_dataset.py --split test --size 1024 --views 8 --nice 15
 
+# 2048² renders of the first 4 test views: the quality that admits scaled sizes (~15 min a view).
+dataset-2048: build training/.venv/.installed
+	training/.venv/bin/python training/dataset/make_dataset.py --split test --size 2048 --views 4 --nice 10
+
 # One style's generator (resumable two-stage curriculum, hours of CPU; run it in
 # the background): `make train STYLE=chalk`, then `make export STYLE=chalk`
 # writes it into models/ and measures it (training/pix2pix/README.md).

@@ -211,12 +211,17 @@ paths:
                     type: array
                     items:
                       type: object
-                      required: [style, display_name, description, sizes, models]
+                      required: [style, display_name, description, sizes, scaled_sizes, ssim_by_size, models]
                       properties:
                         style: {type: string}
                         display_name: {type: string}
                         description: {type: string}
-                        sizes: {type: array, items: {type: integer}}
+                        sizes: {type: array, items: {type: integer}, description: 'Every size served, up to the service''s --max-size: the models'' own sizes and the scaled ones.'}
+                        scaled_sizes: {type: array, items: {type: integer}, description: 'Sizes served by running the largest model above the sizes it lists (e.g. 2048), each admitted because the SSIM measured against teacher renders there (the worse of the measured sizes around it) reaches the model''s scaling.min_ssim. Other sizes answer 422.'}
+                        ssim_by_size:
+                          type: object
+                          additionalProperties: {type: number}
+                          description: 'SSIM against the teacher renders on held-out structures, by image size (keys are sizes).'
                         models:
                           type: array
                           items:
@@ -228,6 +233,12 @@ paths:
                               backend: {$ref: '#/components/schemas/Backend'}
                               sketch_version: {type: string}
                               sha256: {type: string}
+                              scaling:
+                                type: object
+                                description: 'Present on the model that serves sizes above its own.'
+                                properties:
+                                  multiple_of: {type: integer}
+                                  min_ssim: {type: number}
                               quality: {}
                   colorize: {type: object, description: 'Ranges and defaults of color_strength and color_blend, the color_by palettes (hex), the most colors entries.'}
   /v1/atoms:
@@ -426,7 +437,7 @@ components:
       default: simple_surf
     Size:
       type: integer
-      description: Square image size in pixels; renders need a size the style's model serves (see /v1/styles).
+      description: Square image size in pixels; renders need a size the style serves (its models' sizes, and multiples of 256 up to --max-size where the measured quality admits them; see /v1/styles `sizes`). Other sizes are 422 with the reason.
       minimum: 16
       maximum: 2048
       default: 512

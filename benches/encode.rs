@@ -2,7 +2,8 @@
 //! per setting beside the file size it gives. `png` chose `encode::png`'s
 //! settings; `formats` compares the output formats (PNG, lossless WebP,
 //! JPEG at two qualities; PNG and WebP with alpha, from a transparent
-//! render). Run: `cargo bench --bench encode` (needs `make setup`).
+//! render); `scaling` the resize that serves sizes above 1024². Run:
+//! `cargo bench --bench encode` (needs `make setup`).
 
 use std::time::Duration;
 
@@ -128,5 +129,32 @@ fn formats(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, formats);
+/// Scaled sizes (models::Scaling): the 1024² render resized to 2048²
+/// (pipeline::finish), and that image's PNG encoding.
+fn scaling(c: &mut Criterion) {
+    let models =
+        Registry::load("models".as_ref(), &SessionOptions::default()).expect("models/ loads");
+    let s = example();
+    let img = pipeline::render(&s, &models, &request(1024, Background::White))
+        .unwrap()
+        .image;
+    let mut group = c.benchmark_group("scaling");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
+    group.bench_function("image_crate_lanczos3_1024_to_2048", |b| {
+        b.iter(|| image::imageops::resize(&img, 2048, 2048, image::imageops::FilterType::Lanczos3))
+    });
+    group.bench_function("pipeline_resize_1024_to_2048", |b| {
+        b.iter(|| pipeline::resize(img.clone(), 2048).unwrap())
+    });
+    let big = pipeline::resize(img.clone(), 2048).unwrap();
+    let encoding = Encoding::new(Format::Png, None).unwrap();
+    group.bench_function("png_2048", |b| {
+        b.iter(|| encode::encode(Pixels::Rgb(&big), encoding).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, formats, scaling);
 criterion_main!(benches);

@@ -64,6 +64,115 @@ pub struct ModelEntry {
     /// Measured quality (SSIM/PSNR on held-out structures).
     #[serde(default)]
     pub quality: serde_json::Value,
+    /// Sizes served beyond `sizes` (absent: only `sizes`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scaling: Option<Scaling>,
+}
+
+/// Sizes other than the listed ones: the model runs at a listed size (the
+/// smallest at or above, else the largest: [`ModelEntry::inference_size`])
+/// and its render is resized (Lanczos3) — measured against 2048² teacher
+/// renders, this beat running the network at 2048² (SSIM 0.93 vs 0.90 for
+/// chalk: the network invents ring and blotch textures at four times its
+/// training scale), at a quarter of the cost. Served only where the quality
+/// measured that way (`quality.by_size.<size>.ssim`) reaches `min_ssim`;
+/// between two measured sizes the worse counts, above the largest measured
+/// size nothing is served.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scaling {
+    /// Extra sizes are multiples of this (the U-Net halves the image seven times).
+    pub multiple_of: u32,
+    /// Least SSIM vs the teacher for a size to be served.
+    pub min_ssim: f64,
+}
+
+/// Whether and how a model serves one size.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SizeFit {
+    /// One of the model's listed sizes.
+    Listed,
+    /// A scaled size, with the SSIM that admits it.
+    Scaled { ssim: f64 },
+    /// Not served, and why (a sentence for the user).
+    Refused(String),
+}
+
+impl ModelEntry {
+    /// `(size, SSIM)` measured for this model, by size.
+    pub fn measured_ssim(&self) -> Vec<(u32, f64)> {
+        let mut out: Vec<(u32, f64)> = self
+            .quality
+            .get("by_size")
+            .and_then(|b| b.as_object())
+            .into_iter()
+            .flatten()
+            .filter_map(|(k, v)| Some((k.parse().ok()?, v.get("ssim")?.as_f64()?)))
+            .collect();
+        out.sort_by_key(|&(size, _)| size);
+        out
+    }
+
+    /// The largest size this model may serve (listed or measured for scaling).
+    pub fn largest_size(&self) -> u32 {
+        let listed = self.sizes.iter().copied().max().unwrap_or(0);
+        match &self.scaling {
+            Some(_) => self
+                .measured_ssim()
+                .last()
+                .map_or(listed, |&(s, _)| s.max(listed)),
+            None => listed,
+        }
+    }
+
+    /// The listed size the network runs at to serve `size`: `size` itself,
+    /// else the smallest listed size above it (then downscaled), else the
+    /// largest (then upscaled).
+    pub fn inference_size(&self, size: u32) -> u32 {
+        let mut listed = self.sizes.clone();
+        listed.sort_unstable();
+        listed
+            .iter()
+            .copied()
+            .find(|&s| s >= size)
+            .or(listed.last().copied())
+            .unwrap_or(size)
+    }
+
+    pub fn fits(&self, size: u32) -> SizeFit {
+        if self.sizes.contains(&size) {
+            return SizeFit::Listed;
+        }
+        let Some(scaling) = &self.scaling else {
+            return SizeFit::Refused(format!("{} serves only its listed sizes", self.id));
+        };
+        let smallest = self.sizes.iter().copied().min().unwrap_or(0);
+        if size < smallest || scaling.multiple_of == 0 || size % scaling.multiple_of != 0 {
+            return SizeFit::Refused(format!(
+                "sizes from {smallest} up are served in steps of {}",
+                scaling.multiple_of
+            ));
+        }
+        let measured = self.measured_ssim();
+        let below = measured.iter().rev().find(|&&(s, _)| s <= size);
+        let Some(&(above_size, above_ssim)) = measured.iter().find(|&&(s, _)| s >= size) else {
+            return SizeFit::Refused(format!(
+                "its quality is measured up to {}² only",
+                measured.last().map_or(0, |&(s, _)| s)
+            ));
+        };
+        let (at, ssim) = match below {
+            Some(&(s, q)) if q < above_ssim => (s, q),
+            _ => (above_size, above_ssim),
+        };
+        if ssim < scaling.min_ssim {
+            return SizeFit::Refused(format!(
+                "its quality measured at {at}² (SSIM {ssim:.3} vs the teacher renders) is below the {:.3} required",
+                scaling.min_ssim
+            ));
+        }
+        SizeFit::Scaled { ssim }
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -277,26 +386,36 @@ impl Registry {
                 available: styles.join(", "),
             });
         }
-        of_style
+        if let Some(m) = of_style.iter().find(|m| m.entry.sizes.contains(&size)) {
+            return Ok(m);
+        }
+        // Other sizes: the model that scales (the largest, by its manifest).
+        let mut why = None;
+        for m in &of_style {
+            match m.entry.fits(size) {
+                SizeFit::Listed | SizeFit::Scaled { .. } => return Ok(m),
+                SizeFit::Refused(reason) if m.entry.scaling.is_some() => why = Some(reason),
+                SizeFit::Refused(_) => {}
+            }
+        }
+        let mut sizes: Vec<u32> = of_style
             .iter()
-            .find(|m| m.entry.sizes.contains(&size))
-            .copied()
-            .ok_or_else(|| {
-                let mut sizes: Vec<u32> = of_style
-                    .iter()
-                    .flat_map(|m| m.entry.sizes.clone())
-                    .collect();
-                sizes.sort_unstable();
-                ModelError::UnsupportedSize {
-                    style: style.to_string(),
-                    size,
-                    available: sizes
-                        .iter()
-                        .map(u32::to_string)
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                }
-            })
+            .flat_map(|m| m.entry.sizes.clone())
+            .collect();
+        sizes.sort_unstable();
+        let mut available = sizes
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(", ");
+        if let Some(reason) = why {
+            available = format!("{available} and scaled sizes; not {size}: {reason}");
+        }
+        Err(ModelError::UnsupportedSize {
+            style: style.to_string(),
+            size,
+            available,
+        })
     }
 
     /// Distinct style ids, in manifest order.
@@ -457,6 +576,65 @@ pub fn reference_check(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn entry(scaling: Option<Scaling>, measured: &[(u32, f64)]) -> ModelEntry {
+        let by_size: serde_json::Map<String, serde_json::Value> = measured
+            .iter()
+            .map(|&(s, q)| (s.to_string(), serde_json::json!({ "ssim": q })))
+            .collect();
+        serde_json::from_value(serde_json::json!({
+            "id": "chalk-512", "style": "chalk", "display_name": "Chalk", "description": "",
+            "sizes": [512, 1024], "file": "chalk-512.onnx", "sha256": "", "input": "sketch",
+            "output": "render", "sketch_version": "p2p-precise-1",
+            "golden": {"input": "in.png", "output": "out.npy"},
+            "quality": {"by_size": by_size},
+            "scaling": scaling,
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn scaled_sizes_are_gated_by_measured_quality() {
+        let measured = [(512, 0.89), (1024, 0.91), (2048, 0.90)];
+        let scaling = Scaling {
+            multiple_of: 256,
+            min_ssim: 0.895,
+        };
+        let e = entry(Some(scaling.clone()), &measured);
+        assert_eq!(e.fits(1024), SizeFit::Listed);
+        assert_eq!(e.fits(2048), SizeFit::Scaled { ssim: 0.90 });
+        // Between two measured sizes the worse one counts.
+        assert_eq!(e.fits(1536), SizeFit::Scaled { ssim: 0.90 });
+        // 768 lies between 512 (0.89) and 1024 (0.91): 0.89 < 0.895.
+        let SizeFit::Refused(why) = e.fits(768) else {
+            panic!("768 served")
+        };
+        assert!(why.contains("512²") && why.contains("0.890"), "{why}");
+        for bad in [1000, 2304, 256] {
+            assert!(matches!(e.fits(bad), SizeFit::Refused(_)), "{bad}");
+        }
+        let SizeFit::Refused(why) = e.fits(2304) else {
+            unreachable!()
+        };
+        assert!(why.contains("measured up to 2048"), "{why}");
+        assert_eq!(e.largest_size(), 2048);
+        assert_eq!(
+            [512, 768, 1024, 2048].map(|n| e.inference_size(n)),
+            [512, 1024, 1024, 1024]
+        );
+        // A higher bar refuses 2048 too; no scaling serves only the list.
+        let strict = entry(
+            Some(Scaling {
+                min_ssim: 0.95,
+                ..scaling
+            }),
+            &measured,
+        );
+        assert!(matches!(strict.fits(2048), SizeFit::Refused(_)));
+        let plain = entry(None, &measured);
+        assert!(matches!(plain.fits(2048), SizeFit::Refused(_)));
+        assert_eq!(plain.largest_size(), 1024);
+    }
 
     #[test]
     fn find_explains_why_nothing_is_usable() {

@@ -48,19 +48,53 @@ pub fn sketch(
     mode: SketchMode,
     layers: &Layers,
 ) -> Result<Sketched> {
-    if !SKETCH_SIZES.contains(&size) {
-        return Err(Error::Options {
-            option: "size",
-            message: format!(
-                "must be between {} and {} pixels, got {size}",
-                SKETCH_SIZES.start(),
-                SKETCH_SIZES.end()
-            ),
-        });
-    }
+    check_size(size)?;
     let scene = Scene::build(structure.frame(frame)?, viewport, size);
     let sketch = sketch::draw(&scene, mode, layers);
     Ok(Sketched { scene, sketch })
+}
+
+/// The sketch of a scene JSON (`sketch --scene-out`) drawn again at `size`
+/// in the encoding it was made with (see [`Scene::from_json`]).
+pub fn sketch_scene(scene_json: &str, size: u32, layers: &Layers) -> Result<Sketched> {
+    check_size(size)?;
+    let options = |message: String| Error::Options {
+        option: "scene",
+        message,
+    };
+    let (scene, version) = Scene::from_json(scene_json, size).map_err(options)?;
+    let mode = SketchMode::from_version(&version)
+        .ok_or_else(|| options(format!("unknown sketch_version {version:?}")))?;
+    let sketch = sketch::draw(&scene, mode, layers);
+    Ok(Sketched { scene, sketch })
+}
+
+/// A square RGB image resampled to `size`² (Lanczos3, SIMD).
+pub fn resize(img: RgbImage, size: u32) -> Result<RgbImage> {
+    use fast_image_resize::{PixelType, Resizer, images::Image};
+    let failed = |e: String| Error::Encode(format!("resizing to {size}²: {e}"));
+    let (w, h) = img.dimensions();
+    let src = Image::from_vec_u8(w, h, img.into_raw(), PixelType::U8x3)
+        .map_err(|e| failed(e.to_string()))?;
+    let mut dst = Image::new(size, size, PixelType::U8x3);
+    Resizer::new()
+        .resize(&src, &mut dst, None)
+        .map_err(|e| failed(e.to_string()))?;
+    RgbImage::from_raw(size, size, dst.into_vec()).ok_or_else(|| failed("buffer size".into()))
+}
+
+fn check_size(size: u32) -> Result<()> {
+    if SKETCH_SIZES.contains(&size) {
+        return Ok(());
+    }
+    Err(Error::Options {
+        option: "size",
+        message: format!(
+            "must be between {} and {} pixels, got {size}",
+            SKETCH_SIZES.start(),
+            SKETCH_SIZES.end()
+        ),
+    })
 }
 
 #[derive(Clone, Debug)]
@@ -148,11 +182,23 @@ pub fn prepare<'m>(
 /// selection), then the transparent cut-out.
 pub fn finish(p: Prepared, req: &RenderRequest) -> Result<Rendered> {
     let t1 = Instant::now();
-    let out = p
-        .model
-        .generator
-        .run(generator::to_tensor(&p.sketched.sketch.full).view())?;
+    // A scaled size: the network runs at a listed size on the same scene
+    // and its render is resized (see models::Scaling); the sketch at the
+    // requested size still gives the colorize masks and the alpha.
+    let infer = p.model.entry.inference_size(req.size);
+    let resketched;
+    let input = if infer == req.size {
+        &p.sketched.sketch.full
+    } else {
+        let scene = p.sketched.scene.at_size(infer);
+        resketched = sketch::draw(&scene, p.model.sketch_mode, &Layers::default()).full;
+        &resketched
+    };
+    let out = p.model.generator.run(generator::to_tensor(input).view())?;
     let mut image = generator::to_image(out.view())?;
+    if infer != req.size {
+        image = resize(image, req.size)?;
+    }
     let t2 = Instant::now();
     let sketch = &p.sketched.sketch;
     if let Some(simple) = &sketch.simple {

@@ -3,7 +3,7 @@
 //! renderer (through the scene JSON) both consume exactly this.
 
 use glam::{DVec3, Vec3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::{self, CLOSEST_Z, ElementClass, Projection};
 use crate::structure::{Element, Frame};
@@ -55,6 +55,26 @@ impl ElementLookup {
     }
 }
 
+/// The atoms whose discs touch the canvas, and the largest shading depth
+/// among them.
+fn on_canvas(
+    projection: &Projection,
+    atoms: impl Iterator<Item = SceneAtom>,
+) -> (Vec<SceneAtom>, f32) {
+    let mut d_max = 0.0f32;
+    let kept = atoms
+        .filter(|a| {
+            let (u, v) = projection.project(a.pos);
+            let keep = projection.on_canvas(u, v, projection.radius_px(a.radius, a.pos.z));
+            if keep {
+                d_max = d_max.max(geometry::depth(a.pos));
+            }
+            keep
+        })
+        .collect();
+    (kept, d_max)
+}
+
 /// Mean of the positions, accumulated in f64 so a million atoms far from
 /// the origin centre exactly.
 pub fn centroid(positions: &[Vec3]) -> Vec3 {
@@ -92,16 +112,10 @@ impl Scene {
         if min_z < CLOSEST_Z {
             offset.z += CLOSEST_Z - min_z;
         }
-        let mut d_max = 0.0f32;
-        atoms.retain_mut(|a| {
+        for a in &mut atoms {
             a.pos += offset;
-            let (u, v) = projection.project(a.pos);
-            if !projection.on_canvas(u, v, projection.radius_px(a.radius, a.pos.z)) {
-                return false;
-            }
-            d_max = d_max.max(geometry::depth(a.pos));
-            true
-        });
+        }
+        let (atoms, d_max) = on_canvas(&projection, atoms.into_iter());
         Scene {
             projection,
             atoms_total: frame.len(),
@@ -109,6 +123,22 @@ impl Scene {
             atoms,
             d_max,
             viewport,
+        }
+    }
+
+    /// The same camera-space atoms framed at another image size (the focal
+    /// length scales with it, so the picture is the same, in more or fewer
+    /// pixels).
+    pub fn at_size(&self, size: u32) -> Scene {
+        let projection = Projection::new(size);
+        let (atoms, d_max) = on_canvas(&projection, self.atoms.iter().copied());
+        Scene {
+            projection,
+            atoms_off_canvas: self.atoms_total - atoms.len(),
+            atoms_total: self.atoms_total,
+            atoms,
+            d_max,
+            viewport: self.viewport,
         }
     }
 
@@ -136,6 +166,83 @@ impl Scene {
                 element: self.atoms.iter().map(|a| a.element.as_str()).collect(),
             },
         }
+    }
+}
+
+/// The parts of a scene JSON that [`Scene::from_json`] reads back.
+#[derive(Deserialize)]
+struct SceneFile {
+    format: String,
+    version: u32,
+    sketch_version: String,
+    atoms_total: usize,
+    viewport: serde_json::Value,
+    atoms: ColumnsIn,
+}
+
+#[derive(Deserialize)]
+struct ColumnsIn {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    radius: Vec<f32>,
+    element: Vec<String>,
+}
+
+impl Scene {
+    /// A scene JSON (from [`Scene::to_json`]) drawn again at `size`: the
+    /// same camera-space atoms and radii (f32 values round-trip exactly), so
+    /// at the original size the sketch is bit-identical, and at another size
+    /// it is the one the structure would give there. Returns the scene and
+    /// the sketch version it was made for.
+    pub fn from_json(text: &str, size: u32) -> Result<(Scene, String), String> {
+        let f: SceneFile = serde_json::from_str(text).map_err(|e| format!("scene JSON: {e}"))?;
+        if f.format != "prot2prot-scene" || f.version != 1 {
+            return Err(format!(
+                "scene JSON: expected format \"prot2prot-scene\" version 1, found {:?} version {}",
+                f.format, f.version
+            ));
+        }
+        let c = &f.atoms;
+        let n = c.x.len();
+        if [c.y.len(), c.z.len(), c.radius.len(), c.element.len()] != [n; 4] {
+            return Err("scene JSON: atoms.x, y, z, radius and element differ in length".into());
+        }
+        let viewport =
+            Viewport::parse(&f.viewport.to_string()).map_err(|e| format!("scene JSON: {e}"))?;
+        let projection = Projection::new(size);
+        let mut atoms = Vec::with_capacity(n);
+        for i in 0..n {
+            let element = Element::new(&c.element[i]).ok_or_else(|| {
+                format!(
+                    "scene JSON: atoms.element[{i}]: unknown element {:?}",
+                    c.element[i]
+                )
+            })?;
+            let (pos, radius) = (Vec3::new(c.x[i], c.y[i], c.z[i]), c.radius[i]);
+            if !(pos.is_finite() && radius.is_finite() && radius > 0.0 && pos.z > 0.0) {
+                return Err(format!(
+                    "scene JSON: atom {i}: position must be finite and in front of the camera (z > 0), radius > 0"
+                ));
+            }
+            atoms.push(SceneAtom {
+                pos,
+                radius,
+                element,
+                class: ElementClass::of(element.as_str()),
+                index: i as u32,
+            });
+        }
+        let (atoms, d_max) = on_canvas(&projection, atoms.into_iter());
+        let scene = Scene {
+            projection,
+            atoms_total: f.atoms_total.max(n),
+            atoms_off_canvas: f.atoms_total.max(n) - atoms.len(),
+            atoms,
+            d_max,
+            viewport,
+        };
+        Ok((scene, f.sketch_version))
     }
 }
 
@@ -193,6 +300,41 @@ mod tests {
         assert!((s.atoms[0].pos.z - 15.0).abs() < 1e-5);
         assert!((s.atoms[1].pos.z - 35.0).abs() < 1e-5);
         assert!((s.d_max - 35.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn scene_json_reads_back_exactly_and_at_other_sizes() {
+        // Twenty atoms near the origin and one far out (off canvas).
+        let mut points: Vec<[f32; 3]> = (0..20)
+            .map(|i| [0.37 * i as f32, (i % 3) as f32 - 1.1, 0.2 * (i % 5) as f32])
+            .collect();
+        points.push([600.0, 0.0, 0.0]);
+        let f = frame(&points);
+        let s = Scene::build(&f, &Viewport::default(), 256);
+        let text = serde_json::to_string(&s.to_json("p2p-precise-1")).unwrap();
+        let (back, version) = Scene::from_json(&text, 256).unwrap();
+        assert_eq!(version, "p2p-precise-1");
+        assert_eq!((s.atoms.len(), s.atoms_off_canvas), (20, 1));
+        assert_eq!((back.atoms.len(), back.atoms_off_canvas), (20, 1));
+        for (a, b) in s.atoms.iter().zip(&back.atoms) {
+            assert_eq!((a.pos, a.radius, a.element), (b.pos, b.radius, b.element));
+        }
+        assert_eq!(back.d_max, s.d_max);
+        // At 1024 the focal length scales: the same atoms, four times the pixels.
+        let (big, _) = Scene::from_json(&text, 1024).unwrap();
+        assert_eq!(big.projection.focal_px, s.projection.focal_px * 4.0);
+        assert_eq!(big.atoms.len(), 20);
+        let bad = text.replace("\"radius\":[", "\"radius\":[1.0,");
+        assert!(
+            Scene::from_json(&bad, 256)
+                .unwrap_err()
+                .contains("differ in length")
+        );
+        assert!(
+            Scene::from_json("{}", 256)
+                .unwrap_err()
+                .starts_with("scene JSON")
+        );
     }
 
     #[test]

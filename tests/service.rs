@@ -151,6 +151,17 @@ fn assert_detail(p: &serde_json::Value, needle: &str) {
     assert!(detail.contains(needle), "{needle:?} not in {p}");
 }
 
+/// GET `path` and its JSON body.
+async fn get_json(c: &reqwest::Client, s: &Server, path: &str) -> serde_json::Value {
+    c.get(s.url(path))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
 /// The value of the first metric line starting with `prefix`.
 fn metric(text: &str, prefix: &str) -> f64 {
     text.lines()
@@ -1278,6 +1289,55 @@ async fn a_transparent_background_takes_its_alpha_from_the_sketch_coverage() {
     assert_detail(&problem(r, 422).await, "background");
 }
 
+/// Sizes above a model's own are served where the manifest's measured SSIM
+/// admits them, refused with 422 where it does not, and listed in /v1/styles.
+#[tokio::test]
+async fn scaled_sizes_follow_the_measured_quality() {
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&common::test_models(), dir.path());
+    let path = dir.path().join("manifest.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let entry = &mut manifest["models"][0];
+    entry["sizes"] = serde_json::json!([256, 512]);
+    entry["scaling"] = serde_json::json!({"multiple_of": 256, "min_ssim": 0.8});
+    entry["quality"] = serde_json::json!({"by_size": {
+        "512": {"ssim": 0.9}, "1024": {"ssim": 0.85}, "2048": {"ssim": 0.7}}});
+    std::fs::write(&path, manifest.to_string()).unwrap();
+    let s = Server::start_with(dir.path(), &[]).await;
+    let c = reqwest::Client::new();
+    use serde_json::json;
+    // A scaled size is the listed size's render, resampled.
+    let listed = image_of(
+        render_5iy4(&c, &s, json!({"size": 512}), None).await,
+        "image/png",
+    )
+    .await;
+    for size in [768u32, 1024] {
+        let img = image_of(
+            render_5iy4(&c, &s, json!({"size": size}), None).await,
+            "image/png",
+        )
+        .await;
+        let want = prot2prot::pipeline::resize(listed.to_rgb8(), size).unwrap();
+        assert!(
+            img.to_rgb8() == want,
+            "{size}² is not the 512² render resampled"
+        );
+    }
+    // 1536 lies between 1024 (0.85) and 2048 (0.7): the worse is below 0.8.
+    let p = problem(render_5iy4(&c, &s, json!({"size": 1536}), None).await, 422).await;
+    assert_detail(&p, "measured at 2048² (SSIM 0.700");
+    let p = problem(render_5iy4(&c, &s, json!({"size": 640}), None).await, 422).await;
+    assert_detail(&p, "steps of 256");
+    let st = get_json(&c, &s, "/v1/styles").await;
+    let style = &st["styles"][0];
+    assert_eq!(style["sizes"], json!([256, 512, 768, 1024]), "{st}");
+    assert_eq!(style["scaled_sizes"], json!([768, 1024]), "{st}");
+    assert_eq!(style["ssim_by_size"]["2048"], 0.7, "{st}");
+    assert_eq!(style["models"][0]["scaling"]["min_ssim"], 0.8, "{st}");
+}
+
 /// A style with a floor shadow (the test model renamed chalk_shadow):
 /// outside the molecule the alpha is the render's darkness, in black.
 #[tokio::test]
@@ -1699,14 +1759,7 @@ async fn an_unwritable_fetch_cache_degrades_readyz_and_fetches_still_serve() {
     ])
     .await;
     let c = reqwest::Client::new();
-    let ready: serde_json::Value = c
-        .get(s.url("/readyz"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let ready = get_json(&c, &s, "/readyz").await;
     assert_eq!(ready["ready"], true);
     let degraded = ready["degraded"][0].as_str().unwrap();
     assert!(

@@ -283,7 +283,13 @@ struct StyleInfo {
     style: String,
     display_name: String,
     description: String,
+    /// Every size served, up to --max-size: the models' own and the scaled ones.
     sizes: Vec<u32>,
+    /// The sizes served by running the largest model above its own sizes,
+    /// admitted by the quality measured there (`ssim_by_size`).
+    scaled_sizes: Vec<u32>,
+    /// SSIM against the teacher renders on held-out structures, by size.
+    ssim_by_size: std::collections::BTreeMap<u32, f64>,
     models: Vec<ModelInfo>,
 }
 
@@ -295,6 +301,8 @@ struct ModelInfo {
     backend: crate::generator::Backend,
     sketch_version: String,
     sha256: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    scaling: Option<crate::models::Scaling>,
     quality: serde_json::Value,
 }
 
@@ -309,23 +317,42 @@ pub async fn styles(State(state): State<Shared>) -> Json<serde_json::Value> {
             backend: m.generator.backend,
             sketch_version: e.sketch_version.clone(),
             sha256: e.sha256.clone(),
+            scaling: e.scaling.clone(),
             quality: e.quality.clone(),
         };
-        match out.iter_mut().find(|s| s.style == e.style) {
-            Some(s) => {
-                s.sizes.extend(&e.sizes);
-                s.sizes.sort_unstable();
-                s.sizes.dedup();
-                s.models.push(info);
+        let style = match out.iter_mut().position(|s| s.style == e.style) {
+            Some(i) => &mut out[i],
+            None => {
+                out.push(StyleInfo {
+                    style: e.style.clone(),
+                    display_name: e.display_name.clone(),
+                    description: e.description.clone(),
+                    sizes: Vec::new(),
+                    scaled_sizes: Vec::new(),
+                    ssim_by_size: Default::default(),
+                    models: Vec::new(),
+                });
+                out.last_mut().expect("just pushed")
             }
-            None => out.push(StyleInfo {
-                style: e.style.clone(),
-                display_name: e.display_name.clone(),
-                description: e.description.clone(),
-                sizes: e.sizes.clone(),
-                models: vec![info],
-            }),
+        };
+        style.sizes.extend(&e.sizes);
+        style.ssim_by_size.extend(e.measured_ssim());
+        if let Some(scaling) = &e.scaling {
+            let top = e.largest_size().min(state.config.max_size);
+            let step = scaling.multiple_of.max(1) as usize;
+            style.scaled_sizes.extend(
+                (step as u32..=top)
+                    .step_by(step)
+                    .filter(|&n| matches!(e.fits(n), crate::models::SizeFit::Scaled { .. })),
+            );
         }
+        style.models.push(info);
+    }
+    for s in &mut out {
+        s.sizes.retain(|&n| n <= state.config.max_size);
+        s.sizes.extend(&s.scaled_sizes);
+        s.sizes.sort_unstable();
+        s.sizes.dedup();
     }
     Json(serde_json::json!({
         "styles": out,

@@ -50,6 +50,9 @@ def parse_args(argv=None):
     ap.add_argument("--model", type=Path, help="ONNX file (instead of --manifest/--id; needs --style and --size)")
     ap.add_argument("--style", choices=D.STYLES)
     ap.add_argument("--size", type=int, help="evaluation size (default: the model's first size)")
+    ap.add_argument("--infer-size", type=int, default=None,
+                    help="run the model on the sketch drawn at this size and resize its output to --size "
+                         "(Lanczos), as the service serves sizes a model does not list (models::Scaling)")
     ap.add_argument("--data-dir", type=Path, default=D.DEFAULT_DATA_DIR)
     ap.add_argument("--split", default="test")
     ap.add_argument("--source-size", type=int, default=512)
@@ -172,11 +175,16 @@ def main(argv=None) -> int:
     if not model_path.is_file():
         print(f"error: model file not found: {model_path}", file=sys.stderr)
         return 2
-    out_dir = args.out_dir or DEFAULT_EVAL_DIR / f"{model_id}-{size}"
+    out_dir = args.out_dir or DEFAULT_EVAL_DIR / (f"{model_id}-{size}" + (f"-from-{args.infer_size}" if args.infer_size else ""))
     try:
         views = D.list_views(args.data_dir, args.split, args.source_size, style)[: args.max_views]
         sk, tg = D.load_arrays(views, args.split, args.source_size, size, style, cache_dir=args.cache_dir,
                                sketch_resize=args.sketch_resize, binary=args.bin, progress=tqdm)
+        sk_in = sk
+        if args.infer_size:
+            sk_in, _ = D.load_arrays(views, args.split, args.source_size, args.infer_size, style,
+                                  cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin,
+                                  progress=tqdm)
         try:
             train = {v.meta["structure"] for v in D.list_views(args.data_dir, "train", args.source_size, style)}
         except D.DataError:
@@ -189,7 +197,7 @@ def main(argv=None) -> int:
         print(f"warning: {len(overlap)} {args.split} structures also occur in train: {overlap[:5]}", file=sys.stderr)
 
     extra_views, esk, etg = [], None, None
-    if args.extra_split:
+    if args.extra_split and not args.infer_size:  # the extra split is for the model at its own size
         try:
             extra_views = D.list_views(args.data_dir, args.extra_split, args.source_size, style)
             esk, etg = D.load_arrays(extra_views, args.extra_split, args.source_size, size, style,
@@ -201,12 +209,15 @@ def main(argv=None) -> int:
     sess = make_session(model_path, args.backend, args.threads)
     other = make_session(model_path, args.against, args.threads) if args.against else None
 
-    def measure(vs, sks, tgs, split):
+    def measure(vs, sks, tgs, split, ins=None):
+        ins = sks if ins is None else ins
         out_rows, out_images = [], []
         for i, v in enumerate(tqdm(vs, desc=f"{model_id} on {split}", unit="view")):
-            x = D.to_tensor_np(np.asarray(sks[i]))
+            x = D.to_tensor_np(np.asarray(ins[i]))
             out = D.to_image_np(sess.run(["render"], {"sketch": x})[0])
             teacher = np.asarray(tgs[i])
+            if out.shape != teacher.shape:  # --infer-size: upscale the model's output
+                out = np.asarray(Image.fromarray(out).resize(teacher.shape[1::-1], Image.LANCZOS))
             ssim, psnr = metrics(teacher, out)
             sketch = np.asarray(sks[i])
             out_rows.append({"view": v.id, "split": split, "structure": v.meta["structure"], "dist": round(v.dist, 2),
@@ -229,7 +240,7 @@ def main(argv=None) -> int:
             out_images.append((np.asarray(sks[i]), teacher, out))
         return out_rows, out_images
 
-    rows, imgs = measure(views, sk, tg, args.split)
+    rows, imgs = measure(views, sk, tg, args.split, sk_in)
     images = dict(enumerate(imgs))
     extra_rows, extra_imgs = measure(extra_views, esk, etg, args.extra_split) if extra_views else ([], [])
 
@@ -258,6 +269,7 @@ def main(argv=None) -> int:
     quality = {
         "evaluated_with": "training/pix2pix/evaluate.py",
         "split": args.split, "size": size, "n_views": len(rows),
+        **({"inferred_at": args.infer_size, "upscale": "Lanczos (PIL)"} if args.infer_size else {}),
         "metric": "scikit-image SSIM (channel_axis=-1, data_range=255) and PSNR vs the teacher render",
         "backend": args.backend,
         **{k: v for k, v in summary(rows).items() if k != "n"},

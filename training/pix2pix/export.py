@@ -158,6 +158,10 @@ def main(argv=None) -> int:
     ap.add_argument("--id", default=None, help="model id (default <style>-<size>)")
     ap.add_argument("--sizes", default=None, help="comma-separated sizes served (default: the training size)")
     ap.add_argument("--description", default=None)
+    ap.add_argument("--scale-step", type=int, default=None,
+                    help="also serve multiples of this above the smallest size, where the quality measured "
+                         "there (evaluate.py --write-quality at that size) reaches --scale-min-ssim")
+    ap.add_argument("--scale-min-ssim", type=float, default=None, help="with --scale-step")
     ap.add_argument("--fp16-weights", action="store_true",
                     help="store weights as float16 if the output stays within --fp16-tolerance of float32")
     # Half a grey level: one 8-bit step is 2/255 in the model's [-1, 1] output.
@@ -276,6 +280,7 @@ def export(args) -> int:
                                 "discriminator": "patchgan_70" if cfg.get("lambda_gan", 1.0) > 0 else None,
                                 "gan_loss": "vanilla" if cfg.get("lambda_gan", 1.0) > 0 else None,
                                 "lambda_gan": cfg.get("lambda_gan", 1.0),
+                                "lambda_ssim": cfg.get("lambda_ssim", 0.0),
                                 "batch_size": cfg["batch_size"], "lr": cfg["lr"], "beta1": cfg["beta1"],
                                 "lambda_l1": cfg["lambda_l1"], "epochs_const": cfg["epochs"],
                                 "epochs_decay": cfg["epochs_decay"], "jitter": cfg["jitter"], "flips": False,
@@ -296,6 +301,10 @@ def export(args) -> int:
         manifest = {"format": MANIFEST_FORMAT, "version": 1, "models": []}
     models = manifest.setdefault("models", [])
     old = next((m for m in models if m.get("id") == model_id), None)
+    if args.scale_step:
+        if args.scale_step % multiple or args.scale_min_ssim is None:
+            raise ExportError(f"--scale-step must be a multiple of {multiple}, with --scale-min-ssim")
+        entry["scaling"] = {"multiple_of": args.scale_step, "min_ssim": args.scale_min_ssim}
     if old is not None and old.get("sha256") == digest:
         entry["quality"] = old.get("quality", {})  # same weights: the measured quality still holds
     if old is not None:
