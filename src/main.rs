@@ -33,6 +33,8 @@ enum Command {
     Animate(Box<AnimateArgs>),
     /// Draw only the sketch (the generator's input), its simple variant and the scene JSON.
     Sketch(SketchArgs),
+    /// Draw the sketch of a scene JSON (from `sketch --scene-out`) again, at any size: the same atoms and camera.
+    Redraw(RedrawArgs),
     /// Print what a structure file holds (format, frames, atoms, elements, what the filters dropped) as JSON.
     Inspect(StructureArgs),
     /// Run every model's in-process reference check and print the differences.
@@ -253,6 +255,21 @@ struct SketchArgs {
     mode: SketchMode,
 }
 
+#[derive(Args)]
+struct RedrawArgs {
+    /// Scene JSON written by `sketch --scene-out`.
+    scene: PathBuf,
+    /// Image size in pixels (the focal length scales with it).
+    #[arg(long)]
+    size: u32,
+    /// Output sketch PNG.
+    #[arg(long, short)]
+    out: PathBuf,
+    /// Also write the simple sketch.
+    #[arg(long)]
+    simple_out: Option<PathBuf>,
+}
+
 /// Failures, with the exit code each maps to.
 enum Failure {
     /// 3: the input structure, viewport or options are unusable.
@@ -279,6 +296,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render(a),
         Command::Animate(a) => animate(*a),
         Command::Sketch(a) => sketch(a),
+        Command::Redraw(a) => redraw(a),
         Command::Inspect(a) => inspect(a),
         Command::Verify(a) => verify(a),
         Command::Models(a) => list_models(a),
@@ -494,6 +512,28 @@ fn sketch(a: SketchArgs) -> Result<(), Failure> {
         r.elements_guessed
     );
     println!("{}", s.scene.viewport.to_json());
+    Ok(())
+}
+
+fn redraw(a: RedrawArgs) -> Result<(), Failure> {
+    let text = std::fs::read_to_string(&a.scene)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.scene.display())))?;
+    let layers = Layers {
+        simple: a.simple_out.is_some(),
+        ..Layers::default()
+    };
+    let s = pipeline::sketch_scene(&text, a.size, &layers)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.scene.display())))?;
+    write_png(&a.out, &s.sketch.full)?;
+    if let (Some(p), Some(img)) = (&a.simple_out, &s.sketch.simple) {
+        write_png(p, img)?;
+    }
+    eprintln!(
+        "wrote {}: {} atoms drawn, {} off canvas",
+        a.out.display(),
+        s.scene.atoms.len(),
+        s.scene.atoms_off_canvas
+    );
     Ok(())
 }
 

@@ -33,7 +33,7 @@ from PIL import Image
 from .paths import DEFAULT_BIN, DEFAULT_CACHE_DIR, DEFAULT_DATA_DIR, REPO  # noqa: F401 (re-exported)
 
 STYLES = ("simple_surf", "chalk", "chalk_shadow")
-CACHE_VERSION = "p2p-cache-1"
+CACHE_VERSION = "p2p-cache-2"  # 2: sketches re-drawn from scene.json by `prot2prot redraw`
 
 # Distance buckets (Å, the viewport's camera distance) for evaluation.
 BUCKETS = (("close", 0.0, 100.0), ("mid", 100.0, 250.0), ("far", 250.0, math.inf))
@@ -97,50 +97,21 @@ def _load_rgb(path: Path, size: int | None = None) -> np.ndarray:
     return np.asarray(img, dtype=np.uint8)
 
 
-def scene_to_pdb(scene: dict, pdb_path: Path) -> dict:
-    """Writes the scene's camera-space atoms as a PDB and returns the viewport
-    that puts them back where they were: identity rotation, and pan/dist undo
-    the CLI's centring on the mean. The CLI's 15 Å push-back does not trigger
-    because the scene already satisfies it."""
-    atoms = scene["atoms"]
-    x, y, z = (np.asarray(atoms[k], dtype=np.float64) for k in ("x", "y", "z"))
-    elements = atoms["element"]
-    if not (len(x) == len(y) == len(z) == len(elements)) or len(x) == 0:
-        raise DataError("scene JSON has inconsistent or empty atom arrays")
-    lines = []
-    for i, (xi, yi, zi, el) in enumerate(zip(x, y, z, elements)):
-        el = el.strip().upper()
-        name = el if len(el) == 2 else " " + el
-        # Every atom is an ATOM of residue UNK, so no CLI filter (waters,
-        # hetero) can drop it; serial/residue numbers only need to be valid.
-        lines.append("ATOM  %5d %-4s UNK A%4d    %8.3f%8.3f%8.3f  1.00  0.00          %2s\n"
-                     % (i % 100000, name, (i // 10) % 10000, xi, yi, zi, el))
-    pdb_path.write_text("".join(lines) + "END\n")
-    return {"dist": float(z.mean()), "pan": {"x": float(x.mean()), "y": float(-y.mean())},
-            "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}
-
-
-def redraw_sketch(view: View, size: int, binary: Path, mode: str) -> np.ndarray:
-    """The sketch of `view` drawn natively at `size` by the CLI, from scene.json."""
+def redraw_sketch(view: View, size: int, binary: Path) -> np.ndarray:
+    """The sketch of `view` drawn natively at `size` by the CLI from scene.json (`prot2prot redraw`:
+    the same camera-space atoms; bit-identical to sketch.png at the view's own size)."""
     scene_path = view.dir / view.meta.get("files", {}).get("scene", "scene.json")
     if not scene_path.is_file():
         raise DataError(f"{view.dir}: no scene.json, needed to re-draw the sketch at {size}² "
                         "(or pass --sketch-resize downscale)")
     if not binary.is_file():
         raise DataError(f"prot2prot CLI not found at {binary} (cargo build --release, or pass --bin)")
-    scene = json.loads(scene_path.read_text())
     with tempfile.TemporaryDirectory(prefix="p2p-redraw-") as tmp:
-        pdb = Path(tmp) / "scene.pdb"
         out = Path(tmp) / "sketch.png"
-        vp = scene_to_pdb(scene, pdb)
-        cmd = [str(binary), "sketch", str(pdb), "--viewport", json.dumps(vp), "--size", str(size),
-               "--mode", mode, "--out", str(out), "--scene-out", str(Path(tmp) / "scene.json")]
+        cmd = [str(binary), "redraw", str(scene_path), "--size", str(size), "--out", str(out)]
         p = subprocess.run(cmd, capture_output=True, text=True)
         if p.returncode != 0:
             raise DataError(f"{view.dir}: re-drawing the sketch failed (rc {p.returncode}): {p.stderr.strip()[-400:]}")
-        drawn = json.loads((Path(tmp) / "scene.json").read_text())["atoms_drawn"]
-        if drawn != scene["atoms_drawn"]:
-            raise DataError(f"{view.dir}: re-drawn sketch has {drawn} atoms, the scene {scene['atoms_drawn']}")
         return _load_rgb(out)
 
 
@@ -177,7 +148,6 @@ def load_arrays(views: list[View], split: str, source_size: int, size: int, styl
         raise DataError(f"--size {size} must be a multiple of 128 and at most the source size {source_size}")
     if sketch_resize not in ("native", "downscale"):
         raise DataError(f"unknown sketch resize mode {sketch_resize!r}")
-    mode = "compat" if sketch_version(views) == "p2p-compat-1" else "precise"
     wrap = progress or (lambda it, **kw: it)
     key_s = _cache_key(views, [split, str(source_size), str(size), "sketch", sketch_resize if size != source_size else ""])
     key_t = _cache_key(views, [split, str(source_size), str(size), style])
@@ -190,7 +160,7 @@ def load_arrays(views: list[View], split: str, source_size: int, size: int, styl
             if size == source_size:
                 out[i] = _load_rgb(f)
             elif sketch_resize == "native":
-                out[i] = redraw_sketch(v, size, binary, mode)
+                out[i] = redraw_sketch(v, size, binary)
             else:
                 out[i] = _load_rgb(f, size)
         return out
