@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 import torch.nn.functional as F
+from pytorch_msssim import ssim as torch_ssim
 from skimage.metrics import structural_similarity
 
 from . import data as D
@@ -19,8 +20,8 @@ from .networks import PatchDiscriminator, build_generator, init_weights
 
 
 def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, amp: dict,
-               lambda_l1: float, lambda_gan: float = 1.0) -> dict[str, float]:
-    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1).
+               lambda_l1: float, lambda_gan: float = 1.0, lambda_ssim: float = 0.0) -> dict[str, float]:
+    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1 [+ SSIM]).
 
     lambda_gan 0 trains G on L1 alone and never runs D: measured here (bf16,
     2 cores) 0.224 vs 0.268 s a step at 256², 0.62 vs 0.96 s at 512².
@@ -49,6 +50,12 @@ def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, 
     opt_G.zero_grad(set_to_none=True)
     loss_g_l1 = F.l1_loss(fake_b.float(), real_b) * lambda_l1
     loss_g = loss_g_l1
+    if lambda_ssim > 0:
+        # SSIM rewards local contrast and structure, which L1 alone averages away (blur).
+        sim = torch_ssim((fake_b.float() + 1) / 2, (real_b + 1) / 2, data_range=1.0, win_size=7)
+        loss_g_ssim = (1 - sim) * lambda_ssim
+        loss_g = loss_g + loss_g_ssim
+        out["G_SSIM"] = loss_g_ssim.item()
     if lambda_gan > 0:
         with torch.autocast(**amp):
             pred_fake = Dn(torch.cat([real_a, fake_b], 1)).float()
@@ -79,6 +86,7 @@ class Pix2Pix:
         self.sched_G = self.sched_D = None  # set_schedule
         self.amp = dict(device_type=device.type, dtype=torch.bfloat16, enabled=args.bf16)
         self.lambda_l1, self.lambda_gan = args.lambda_l1, args.lambda_gan
+        self.lambda_ssim = getattr(args, "lambda_ssim", 0.0)  # absent in checkpoints made before it existed
 
     @property
     def n_params(self) -> int:
@@ -118,7 +126,7 @@ class Pix2Pix:
     def optimize(self, real_a: torch.Tensor, real_b: torch.Tensor) -> dict[str, float]:
         """One training step on a (sketch, teacher) batch, then one step of both LR schedules: the losses."""
         losses = train_step(self.G, self.D, self.opt_G, self.opt_D, real_a.to(self.device), real_b.to(self.device),
-                            self.amp, self.lambda_l1, self.lambda_gan)
+                            self.amp, self.lambda_l1, self.lambda_gan, self.lambda_ssim)
         self.sched_G.step()
         self.sched_D.step()
         return losses

@@ -12,7 +12,7 @@ from .paths import DEFAULT_RUNS
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
 FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
-                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "epochs", "epochs_decay",
+                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
 
 
@@ -45,6 +45,8 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--lambda-l1", type=float, default=100.0)
     g.add_argument("--lambda-gan", type=float, default=1.0,
                    help="weight of the adversarial loss; 0 = L1 only, no discriminator (much cheaper steps)")
+    g.add_argument("--lambda-ssim", type=float, default=0.0,
+                   help="weight of 1 - SSIM (Gaussian 7x7 window, images in [0, 1]) added to the generator loss")
     g.add_argument("--epochs", type=int, default=1000, help="epochs at constant LR")
     g.add_argument("--epochs-decay", type=int, default=1000, help="epochs of linear LR decay to zero")
     g.add_argument("--steps", type=int, default=None,

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Generator losses compared at equal steps: one style, the same views, seed and
+# schedule for each variant; each run is exported to a scratch manifest and
+# measured with evaluate.py on the held-out test split (SSIM, PSNR, sharpness
+# ratio, checkerboard ratio, colour error at atom centres). Resumable: a
+# finished run is skipped, an unfinished one resumes. Never writes models/.
+#
+#   training/pix2pix/scripts/compare_losses.sh                 # chalk, 256², 3000 steps, the first 300 train views
+#   STYLE=simple_surf SIZE=512 STEPS=1500 VIEWS=600 training/pix2pix/scripts/compare_losses.sh
+#   VARIANTS="l1 l1_ssim50" training/pix2pix/scripts/compare_losses.sh
+#
+# Results: $OUT/<variant>/eval/report.json and contact_sheet.png, and the table
+# $OUT/summary.md (also printed).
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+top="$(cd "$here/.." && pwd)"  # training/pix2pix
+py="$top/.venv/bin/python"
+STYLE="${STYLE:-chalk}"
+SIZE="${SIZE:-256}"
+STEPS="${STEPS:-3000}"
+VIEWS="${VIEWS:-300}"
+THREADS="${THREADS:-0}"
+DEVICE="${DEVICE:-cpu}"
+OUT="${OUT:-$HOME/.cache/prot2prot/compare/$STYLE-$SIZE-$STEPS}"
+VARIANTS="${VARIANTS:-l1 l1_ssim50 l1_gan}"
+[ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
+
+# The variants: train.py loss options (the rest of the recipe is train_style.sh's).
+args_of() {
+    case "$1" in
+        l1) echo "--lambda-gan 0" ;;                         # today's recipe
+        l1_ssim*) echo "--lambda-gan 0 --lambda-ssim ${1#l1_ssim}" ;;
+        l1_gan) echo "--lambda-gan 1" ;;                     # the paper's pix2pix (PatchGAN)
+        *) echo "error: unknown variant $1 (l1, l1_ssimN, l1_gan)" >&2; return 1 ;;
+    esac
+}
+
+mkdir -p "$OUT"
+for v in $VARIANTS; do
+    args=$(args_of "$v")
+    dir="$OUT/$v"
+    if ! grep -q '"type": "done"' "$dir/log.jsonl" 2>/dev/null; then
+        start=()
+        if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume); fi
+        echo "== $v: $STEPS steps at $SIZE² ($args)"
+        # shellcheck disable=SC2086
+        "$py" "$top/train.py" --style "$STYLE" --size "$SIZE" --steps "$STEPS" --max-views "$VIEWS" --bf16 \
+            --device "$DEVICE" --threads "$THREADS" --run-dir "$dir" --val-every 1000000 $args "${start[@]}"
+    fi
+    if [ ! -f "$dir/eval/report.json" ]; then
+        "$py" "$top/export.py" --checkpoint "$dir" --manifest "$OUT/models/manifest.json" --id "$STYLE-$SIZE-$v" \
+            --sizes "$SIZE"
+        "$py" "$top/evaluate.py" --manifest "$OUT/models/manifest.json" --id "$STYLE-$SIZE-$v" --size "$SIZE" \
+            --source-size 512 --timing-sizes "" --out-dir "$dir/eval"
+    fi
+done
+
+"$py" - "$OUT" $VARIANTS <<'EOF' | tee "$OUT/summary.md"
+import json, sys
+from pathlib import Path
+out, variants = Path(sys.argv[1]), sys.argv[2:]
+print("| variant | CPU s/step | SSIM | close | mid | far | PSNR dB | sharpness | checkerboard | colour error C/N/O/S/P |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+for v in variants:
+    q = json.loads((out / v / "eval" / "report.json").read_text())["quality"]
+    log = [json.loads(l) for l in (out / v / "log.jsonl").read_text().splitlines()]
+    steps = [r for r in log if r.get("type") == "train"]
+    sps = sum(r["cpu_s_per_step"] for r in steps) / max(1, len(steps))
+    d = q["by_distance"]
+    err = q.get("element_colour_error", {})
+    cols = "/".join(str(err.get(g, {}).get("mean", "-")) for g in ("C", "N", "O", "S", "P"))
+    print(f"| {v} | {sps:.3f} | {q['ssim']:.4f} | {d['close'].get('ssim', float('nan')):.4f} | "
+          f"{d['mid'].get('ssim', float('nan')):.4f} | {d['far'].get('ssim', float('nan')):.4f} | "
+          f"{q['psnr_db']:.2f} | {q.get('sharpness_ratio')} | {q.get('checkerboard_ratio')} | {cols} |")
+EOF
