@@ -12,7 +12,7 @@ TEST_MODEL := target/test-model
 
 export ORT_DYLIB_PATH := $(abspath $(ORT_LIB))
 
-.PHONY: setup system-deps container-deps image image-test build run test test-model test-web test-k8s test-training corpus dataset dataset-1024 train export lint bench clean test-bad-inputs
+.PHONY: setup system-deps container-deps image image-test build run test test-model test-web test-k8s test-training corpus dataset dataset-1024 dataset-2048 train export lint bench clean test-bad-inputs fuzz-deps fuzz fuzz-replay
 
 # Python environment: the ONNX Runtime shared library (PyPI wheel) that the
 # Rust crate loads at run time, its OpenVINO EP plugin (the fast path), and
@@ -116,6 +116,67 @@ test: setup lint test-model
 # IDs and bodies, each a 4xx problem+json naming its cause.
 test-bad-inputs: build
 	$(VPY) -m pytest -q -p no:cacheprovider tests/bad_inputs
+
+# Fuzzing (fuzz/README.md): cargo-fuzz on the nightly toolchain (installed
+# on these machines; cargo-fuzz itself from crates.io, pinned), one target at
+# a time for FUZZ_SECONDS each, niced and on one thread, growing
+# fuzz/corpus/<target>/. A crash stops it: the input is in
+# fuzz/artifacts/<target>/; fix it and copy it to fuzz/regressions/<target>/.
+# `make test` replays the corpora and regressions on stable (fuzz-replay).
+CARGO_FUZZ_VERSION := 0.13.2
+FUZZ_SECONDS ?= 600
+# Optional: stop each target after this many executions instead.
+FUZZ_RUNS ?=
+FUZZ_TARGETS ?= structure pdb mmcif options sketch
+FUZZ_LOGS ?= $(HOME)/.cache/prot2prot/fuzz
+# -max_len per target (bytes), and the dictionary it uses.
+FUZZ_MAX_LEN_structure := 8192
+FUZZ_MAX_LEN_pdb := 4096
+FUZZ_MAX_LEN_mmcif := 4096
+FUZZ_MAX_LEN_options := 2048
+FUZZ_MAX_LEN_sketch := 2048
+FUZZ_DICT_structure := fuzz/dict/structure.dict
+FUZZ_DICT_pdb := fuzz/dict/structure.dict
+FUZZ_DICT_mmcif := fuzz/dict/structure.dict
+FUZZ_DICT_options := fuzz/dict/options.dict
+fuzz-deps:
+	@cargo +nightly --version >/dev/null 2>&1 || { echo "make fuzz needs the nightly toolchain (rustup toolchain install nightly)"; exit 1; }
+	@cargo +nightly fuzz --version 2>/dev/null | grep -qx 'cargo-fuzz $(CARGO_FUZZ_VERSION)' || { \
+	  echo "installing cargo-fuzz $(CARGO_FUZZ_VERSION) (crates.io)"; \
+	  nice -n 19 cargo install cargo-fuzz --version $(CARGO_FUZZ_VERSION) --locked; }
+
+# One target after the other (never in parallel: one core).
+fuzz: fuzz-deps
+	nice -n 19 cargo +nightly fuzz build -s none
+	@for t in $(FUZZ_TARGETS); do $(MAKE) --no-print-directory fuzz-run-$$t || exit 1; done
+
+fuzz-run-%:
+	@mkdir -p $(FUZZ_LOGS)
+	@log=$(FUZZ_LOGS)/$*-$$(date +%Y%m%d-%H%M%S).log; \
+	echo "fuzz $*: $(FUZZ_SECONDS) s$(if $(FUZZ_RUNS), or $(FUZZ_RUNS) runs), -max_len=$(FUZZ_MAX_LEN_$*), log $$log"; \
+	RAYON_NUM_THREADS=1 nice -n 19 cargo +nightly fuzz run $* -s none -- \
+	  -max_total_time=$(FUZZ_SECONDS) $(if $(FUZZ_RUNS),-runs=$(FUZZ_RUNS)) -max_len=$(FUZZ_MAX_LEN_$*) \
+	  $(addprefix -dict=,$(FUZZ_DICT_$*)) -timeout=10 -print_final_stats=1 > $$log 2>&1 \
+	  || { tail -40 $$log; exit 1; }; \
+	grep -E '^stat::(number_of_executed_units|average_exec_per_sec)' $$log
+
+# Minimizes a corpus before committing it (`make fuzz-cmin-pdb`), as the
+# committed ones were: the smallest set of inputs that keeps every edge and
+# comparison feature (hit counts left out: -use_counters=0).
+fuzz-cmin-%:
+	nice -n 19 cargo +nightly fuzz build -s none $*
+	@mkdir -p $(FUZZ_LOGS)
+	rm -rf fuzz/corpus/$*.min && mkdir fuzz/corpus/$*.min
+	RAYON_NUM_THREADS=1 nice -n 19 fuzz/target/x86_64-unknown-linux-gnu/release/$* \
+	  -set_cover_merge=1 -use_counters=0 fuzz/corpus/$*.min fuzz/corpus/$* 2> $(FUZZ_LOGS)/cmin-$*.log
+	rm -rf fuzz/corpus/$* && mv fuzz/corpus/$*.min fuzz/corpus/$*
+	@echo "fuzz/corpus/$*: $$(ls fuzz/corpus/$* | wc -l) files, $$(cat fuzz/corpus/$*/* | wc -c) bytes"
+
+# The corpora and regressions through the fuzz harness, on stable. `make
+# test` replays them too (cargo test --release); this runs the dev profile,
+# whose overflow checks and debug assertions the fuzz builds have.
+fuzz-replay:
+	cargo test --locked --test fuzz_replay
 
 # The web page (GET /) in headless Debian chromium, driven by selenium.
 test-web: build

@@ -10,19 +10,29 @@ use super::disc::{self, Disc, ProjectedAtom, REACH_PAST_RADIUS, coverage, square
 use super::{Layers, Sketch, SketchMode};
 use crate::scene::Scene;
 
-/// Floor and ceiling clamped to [0, size] (coordinates are far below
-/// i32::MAX; casts saturate anyway).
+/// Floor and ceiling clamped to [0, size]. The casts saturate, and so does
+/// the step to the next integer: a coordinate beyond ±2³¹ (a disc far off
+/// the canvas, or one of infinite radius) clamps to the edge it lies past
+/// instead of overflowing (NaN gives 0).
 #[inline(always)]
 fn floor_clamped(v: f32, size: usize) -> usize {
     let t = v as i32;
-    let f = if (t as f32) > v { t - 1 } else { t };
+    let f = if (t as f32) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    };
     f.clamp(0, size as i32) as usize
 }
 
 #[inline(always)]
 fn ceil_clamped(v: f32, size: usize) -> usize {
     let t = v as i32;
-    let c = if (t as f32) < v { t + 1 } else { t };
+    let c = if (t as f32) < v {
+        t.saturating_add(1)
+    } else {
+        t
+    };
     c.clamp(0, size as i32) as usize
 }
 
@@ -239,5 +249,26 @@ fn paint_disc(disc: &Disc, group: u8, full: &mut Canvas, mut simple: Option<&mut
                 }
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_and_ceil_clamp_every_float() {
+        assert_eq!((floor_clamped(3.7, 64), ceil_clamped(3.2, 64)), (3, 4));
+        assert_eq!((floor_clamped(-0.5, 64), ceil_clamped(-0.5, 64)), (0, 0));
+        // Past ±2³¹ (fuzz/regressions/sketch/ceil-clamped-overflow): the
+        // edge it lies past, not an overflow (wrapping gave 0 for +3e9).
+        for v in [3.0e9, f32::MAX, f32::INFINITY] {
+            assert_eq!((floor_clamped(v, 64), ceil_clamped(v, 64)), (64, 64));
+            assert_eq!((floor_clamped(-v, 64), ceil_clamped(-v, 64)), (0, 0));
+        }
+        assert_eq!(
+            (floor_clamped(f32::NAN, 64), ceil_clamped(f32::NAN, 64)),
+            (0, 0)
+        );
     }
 }
