@@ -234,10 +234,11 @@ impl Scene {
             });
         }
         let (atoms, d_max) = on_canvas(&projection, atoms.into_iter());
+        let atoms_total = f.atoms_total.max(n);
         let scene = Scene {
             projection,
-            atoms_total: f.atoms_total.max(n),
-            atoms_off_canvas: f.atoms_total.max(n) - atoms.len(),
+            atoms_total,
+            atoms_off_canvas: atoms_total - atoms.len(),
             atoms,
             d_max,
             viewport,

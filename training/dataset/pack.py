@@ -27,6 +27,8 @@ import tarfile
 import time
 from pathlib import Path
 
+from make_dataset import rebuild_metadata  # metadata.jsonl as a dataset run writes it (same folder)
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
 DEFAULT_DATA = Path(os.environ.get("PROT2PROT_DATASET", "~/.cache/prot2prot/dataset")).expanduser()
@@ -57,12 +59,8 @@ def checksum(path: Path, redrawn: bool) -> str:
 
 
 def finished_views(size_dir: Path) -> list[Path]:
-    """View folders with a meta.json that lists its renders (make_dataset.py's mark of a finished view)."""
-    out = []
-    for meta in sorted((size_dir / "views").glob("*/meta.json")):
-        if "renders" in json.loads(meta.read_text()):
-            out.append(meta.parent)
-    return out
+    """View folders with a meta.json (make_dataset.py writes it last: the mark of a finished view)."""
+    return [meta.parent for meta in sorted((size_dir / "views").glob("*/meta.json"))]
 
 
 def pack(data_dir: Path, splits: list[str], out: Path) -> dict:
@@ -139,10 +137,8 @@ def unpack(archive: Path, data_dir: Path, binary: Path) -> tuple[int, int]:
         bad = [n for n, h in v["files"].items() if checksum(view / n, n in v["redrawn"]) != h]
         if bad:
             raise PackError(f"{view}: {', '.join(bad)} differ from the packed checksums after unpacking")
-    # metadata.jsonl per split and size, as make_dataset.py writes it at the end of a run.
     for size_dir in {(data_dir / v["dir"]).parent.parent for v in index["views"]}:
-        lines = [(v / "meta.json").read_text().strip() for v in finished_views(size_dir)]
-        (size_dir / "metadata.jsonl").write_text("".join(line + "\n" for line in lines))
+        rebuild_metadata(size_dir)
     return len(index["views"]), len(todo)
 
 
