@@ -28,7 +28,7 @@ def main(argv=None) -> int:
     manifest = json.loads(path.read_text())
     for m in manifest["models"]:
         g = m["golden"]
-        t = measure(a.models / m["file"], a.models / g["input"], a.models / g["output"])
+        t = measure(a.models / m["file"], a.models / g["input"], a.models / g["output"], m.get("output", "render"))
         measured = t.pop("measured")
         g["bf16"] = t
         print(f"{m['id']}: bf16 max |diff| {measured['max_abs']:.4f}, mean {measured['mean_abs'] * 127.5:.3f} grey "

@@ -49,6 +49,7 @@ def parse_args(argv=None):
     ap.add_argument("--id", help="model id in --manifest")
     ap.add_argument("--model", type=Path, help="ONNX file (instead of --manifest/--id; needs --style and --size)")
     ap.add_argument("--style", choices=D.STYLES)
+    ap.add_argument("--output", default="render", help="with --model: the graph output to measure")
     ap.add_argument("--size", type=int, help="evaluation size (default: the model's first size)")
     ap.add_argument("--infer-size", type=int, default=None,
                     help="run the model on the sketch drawn at this size and resize its output to --size "
@@ -142,16 +143,16 @@ def contact_sheet(path: Path, picks: list[tuple[str, int]], rows: list[dict], im
     sheet.save(path)
 
 
-def timings(sess: ort.InferenceSession, sizes: list[int], runs: int) -> dict:
+def timings(sess: ort.InferenceSession, output: str, sizes: list[int], runs: int) -> dict:
     out = {}
     rng = np.random.default_rng(0)
     for s in sizes:
         x = rng.uniform(-1, 1, (1, 3, s, s)).astype(np.float32)  # the cost does not depend on content
-        sess.run(["render"], {"sketch": x})  # warm-up (allocations, kernel selection)
+        sess.run([output], {"sketch": x})  # warm-up (allocations, kernel selection)
         ts = []
         for _ in range(runs):
             t0 = time.perf_counter()
-            sess.run(["render"], {"sketch": x})
+            sess.run([output], {"sketch": x})
             ts.append(time.perf_counter() - t0)
         out[str(s)] = {"median_s": round(statistics.median(ts), 4), "min_s": round(min(ts), 4), "runs": runs}
         print(f"onnxruntime {s}x{s}: median {statistics.median(ts):.3f} s over {runs} runs")
@@ -168,9 +169,10 @@ def main(argv=None) -> int:
             print(f"error: no model {args.id!r} in {args.manifest}", file=sys.stderr)
             return 2
     if args.model is not None:
-        model_path, style, model_id = args.model, args.style, args.id or args.model.stem
+        model_path, style, model_id, output = args.model, args.style, args.id or args.model.stem, args.output
     else:
         model_path, style, model_id = args.manifest.parent / entry["file"], entry["style"], entry["id"]
+        output = entry.get("output", "render")  # a multi-style file has one output per style
     size = args.size or entry["sizes"][0]
     if not model_path.is_file():
         print(f"error: model file not found: {model_path}", file=sys.stderr)
@@ -214,7 +216,7 @@ def main(argv=None) -> int:
         out_rows, out_images = [], []
         for i, v in enumerate(tqdm(vs, desc=f"{model_id} on {split}", unit="view")):
             x = D.to_tensor_np(np.asarray(ins[i]))
-            out = D.to_image_np(sess.run(["render"], {"sketch": x})[0])
+            out = D.to_image_np(sess.run([output], {"sketch": x})[0])
             teacher = np.asarray(tgs[i])
             if out.shape != teacher.shape:  # --infer-size: upscale the model's output
                 out = np.asarray(Image.fromarray(out).resize(teacher.shape[1::-1], Image.LANCZOS))
@@ -234,7 +236,7 @@ def main(argv=None) -> int:
                     "element_error": {g: [round(sum(e), 2), len(e)] for g, e in errs.items()},
                 })
             if other is not None:
-                alt = D.to_image_np(other.run(["render"], {"sketch": x})[0])
+                alt = D.to_image_np(other.run([output], {"sketch": x})[0])
                 out_rows[-1][f"ssim_vs_{args.against}"] = round(metrics(alt, out)[0], 5)
                 out_rows[-1][f"mean_abs_vs_{args.against}"] = round(float(np.abs(alt.astype(np.int16) - out).mean()), 4)
             out_images.append((np.asarray(sks[i]), teacher, out))
@@ -288,7 +290,7 @@ def main(argv=None) -> int:
         print(f"{args.backend} vs {args.against}: SSIM min {min(vals):.4f}, mean {statistics.mean(vals):.4f} "
               f"over {len(vals)} views")
     if sizes:
-        quality["onnxruntime_python_s"] = timings(sess, sizes, args.timing_runs)
+        quality["onnxruntime_python_s"] = timings(sess, output, sizes, args.timing_runs)
         quality["timing_machine"] = {"cpus": os.cpu_count(), "intra_op_threads": args.threads or "all"}
     worst = sorted(rows, key=lambda r: r["ssim"])[:10]
     quality["worst_views"] = [{k: r[k] for k in ("view", "structure", "dist", "ssim")} for r in worst]

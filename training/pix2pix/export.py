@@ -11,6 +11,12 @@ crop), <id>.golden-out.npy (float32 NCHW output of Python onnxruntime
 [N, 3, H, W] float32 (pixel/127.5 - 1) with dynamic N, H, W (H, W multiples
 of 128) and returns `render` (tanh, in [-1, 1]).
 
+A multi-style generator (train.py --style all) becomes one file with an
+output per style, named after it, and one manifest entry per style naming
+that file and its output (the Rust loader shares one session among them):
+--id is then a template, default '{style}-<size>'; the file and the golden
+input are named after it with style 'all', each golden output after its entry.
+
 The Rust loader refuses a model whose sha256, sketch version or golden
 output (max |diff| > tolerance) does not match, so the entry is written
 only after the exported file has passed the same check here.
@@ -62,8 +68,20 @@ class ExportError(Exception):
     pass
 
 
-def run_ort(path: Path, x: np.ndarray) -> np.ndarray:
-    return make_session(path).run(["render"], {"sketch": x})[0]
+def run_ort(path: Path, x: np.ndarray, outputs: list[str]) -> list[np.ndarray]:
+    return make_session(path).run(outputs, {"sketch": x})
+
+
+class PerStyle(torch.nn.Module):
+    """A multi-style generator's output split into one RGB tensor per style (the graph's named outputs)."""
+
+    def __init__(self, G: torch.nn.Module, n: int):
+        super().__init__()
+        self.G, self.n = G, n
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        y = self.G(x)
+        return tuple(y[:, 3 * k:3 * k + 3] for k in range(self.n))
 
 
 def to_fp16_weights(src: Path, dst: Path) -> None:
@@ -101,8 +119,9 @@ def pick_golden(ck: dict, args) -> tuple[np.ndarray, str]:
         views, arrays = None, None
         for split in (info["val_split"], info["split"]):
             try:
-                views = D.list_views(data_dir, split, info["source_size"], cfg["style"])[:64]
-                sk, _ = D.load_arrays(views, split, info["source_size"], info["size"], cfg["style"],
+                style = D.parse_styles(cfg["style"])[0]  # any of them: only the sketches are used
+                views = D.list_views(data_dir, split, info["source_size"], style)[:64]
+                sk, _ = D.load_arrays(views, split, info["source_size"], info["size"], style,
                                       cache_dir=Path(args.cache_dir or cfg["cache_dir"]),
                                       sketch_resize=cfg["sketch_resize"], binary=Path(args.bin or cfg["bin"]))
                 arrays = sk
@@ -155,7 +174,8 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     ap.add_argument("--checkpoint", type=Path, required=True, help="checkpoint file, or a run directory (latest)")
     ap.add_argument("--manifest", type=Path, required=True, help="manifest.json to create or update")
-    ap.add_argument("--id", default=None, help="model id (default <style>-<size>)")
+    ap.add_argument("--id", default=None, help="model id (default <style>-<size>); for a multi-style generator a "
+                    "template with {style}, e.g. '{style}-512'")
     ap.add_argument("--sizes", default=None, help="comma-separated sizes served (default: the training size)")
     ap.add_argument("--description", default=None)
     ap.add_argument("--scale-step", type=int, default=None,
@@ -188,19 +208,31 @@ def export(args) -> int:
     multiple = 2 ** arch["num_downs"]
     if args.golden_size % multiple:
         raise ExportError(f"--golden-size must be a multiple of {multiple}")
-    style, size = cfg["style"], cfg["size"]
-    model_id = args.id or f"{style}-{size}"
+    size = cfg["size"]
+    styles = list(arch.get("styles") or [cfg["style"]])
+    multi = len(styles) > 1
+    template = args.id or ("{style}" + f"-{size}")
+    if multi and "{style}" not in template:
+        raise ExportError(f"a generator of {len(styles)} styles needs --id with '{{style}}' in it, got {template!r}")
+    ids = {st: template.format(style=st) for st in styles}
+    outputs = {st: st if multi else "render" for st in styles}
+    stem = template.format(style="all") if multi else ids[styles[0]]
     sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else [size]
     if any(s % multiple for s in sizes):
         raise ExportError(f"every size must be a multiple of {multiple}: {sizes}")
     out_dir = args.manifest.parent
     out_dir.mkdir(parents=True, exist_ok=True)
-    onnx_path = out_dir / f"{model_id}.onnx"
-    gin_path, gout_path = out_dir / f"{model_id}.golden-in.png", out_dir / f"{model_id}.golden-out.npy"
+    onnx_path = out_dir / f"{stem}.onnx"
+    gin_path = out_dir / f"{stem}.golden-in.png"
+    gout_paths = {st: out_dir / f"{ids[st]}.golden-out.npy" for st in styles}
+    names = [outputs[st] for st in styles]
 
     G = build_generator(arch)
     G.load_state_dict(ck["G"])
-    G.eval()  # no dropout: the exported generator is deterministic
+    net = PerStyle(G, len(styles)) if multi else G
+    # No dropout: the exported generator is deterministic. (The exporter restores the wrapper's mode, and
+    # with it G's, afterwards: the wrapper must be in eval mode too.)
+    net.eval()
 
     golden, golden_src = pick_golden(ck, args)
     Image.fromarray(golden).save(gin_path)
@@ -210,12 +242,12 @@ def export(args) -> int:
     tmp32 = onnx_path.with_suffix(".fp32.tmp.onnx")
     dyn = {0: "batch", 2: "height", 3: "width"}
     with torch.no_grad():
-        torch.onnx.export(G, torch.zeros(1, 3, size, size), str(tmp32), dynamo=False, opset_version=OPSET,
-                          input_names=["sketch"], output_names=["render"], do_constant_folding=True,
-                          dynamic_axes={"sketch": dyn, "render": dyn})
+        torch.onnx.export(net, torch.zeros(1, 3, size, size), str(tmp32), dynamo=False, opset_version=OPSET,
+                          input_names=["sketch"], output_names=names, do_constant_folding=True,
+                          dynamic_axes={"sketch": dyn, **{n: dyn for n in names}})
         ref = G(torch.from_numpy(x)).numpy()
     onnx.checker.check_model(onnx.load(str(tmp32)))
-    y32 = run_ort(tmp32, x)
+    y32 = np.concatenate(run_ort(tmp32, x, names), axis=1)
     torch_diff = float(np.abs(y32 - ref).max())
     print(f"onnxruntime vs torch on the golden input ({golden.shape[1]}x{golden.shape[0]}): max |diff| {torch_diff:.2e}")
     if not torch_diff < 1e-3:
@@ -225,7 +257,7 @@ def export(args) -> int:
     if args.fp16_weights:
         tmp16 = onnx_path.with_suffix(".fp16.tmp.onnx")
         to_fp16_weights(tmp32, tmp16)
-        d16 = float(np.abs(run_ort(tmp16, x) - y32).max())
+        d16 = float(np.abs(np.concatenate(run_ort(tmp16, x, names), axis=1) - y32).max())
         if d16 <= args.fp16_tolerance:
             print(f"float16 weights: max |diff| vs float32 {d16:.2e} <= {args.fp16_tolerance}: keeping float16")
             tmp16.replace(tmp32)
@@ -235,62 +267,51 @@ def export(args) -> int:
             tmp16.unlink()
     tmp32.replace(onnx_path)
 
-    y = run_ort(onnx_path, x)
-    if not np.array_equal(y, run_ort(onnx_path, x)):
+    ys = run_ort(onnx_path, x, names)
+    if not all(np.array_equal(a, b) for a, b in zip(ys, run_ort(onnx_path, x, names))):
         raise ExportError("onnxruntime output is not reproducible between two sessions")
-    np.save(gout_path, y.astype(np.float32))
+    for st, y in zip(styles, ys):
+        np.save(gout_paths[st], y.astype(np.float32))
     for s in sorted(set(sizes) | {size}):  # dynamic H/W really work at every served size
-        shape = run_ort(onnx_path, np.zeros((1, 3, s, s), np.float32)).shape
-        if shape != (1, 3, s, s):
-            raise ExportError(f"model output at {s}x{s} has shape {shape}")
+        shapes = {y.shape for y in run_ort(onnx_path, np.zeros((1, 3, s, s), np.float32), names)}
+        if shapes != {(1, 3, s, s)}:
+            raise ExportError(f"model outputs at {s}x{s} have shapes {sorted(shapes)}")
 
-    # The bf16 fast path (OpenVINO EP) gets a tolerance measured on the golden input.
-    bf16 = measure_bf16(onnx_path, gin_path, gout_path)
-    print(f"OpenVINO bf16 on the golden input: max |diff| {bf16['measured']['max_abs']:.4f}, "
-          f"mean {bf16['measured']['mean_abs'] * 127.5:.3f} grey levels")
-    bf16.pop("measured")
+    # The bf16 fast path (OpenVINO EP) gets a tolerance measured on the golden input, per output.
+    bf16 = {}
+    for st in styles:
+        bf16[st] = measure_bf16(onnx_path, gin_path, gout_paths[st], outputs[st])
+        m = bf16[st].pop("measured")
+        print(f"OpenVINO bf16 on the golden input ({outputs[st]}): max |diff| {m['max_abs']:.4f}, "
+              f"mean {m['mean_abs'] * 127.5:.3f} grey levels")
     digest = sha256(onnx_path)
     spe = ck["schedule"]["steps_per_epoch"]
-    entry = {
-        "id": model_id,
-        "style": style,
-        "display_name": DISPLAY_NAMES[style],
-        "description": args.description or DESCRIPTIONS[style],
-        "sizes": sizes,
-        "file": onnx_path.name,
-        "sha256": digest,
-        "input": "sketch",
-        "output": "render",
-        "sketch_version": ck["data"]["sketch_version"],
-        "golden": {"input": gin_path.name, "output": gout_path.name, "tolerance": args.tolerance, "bf16": bf16},
-        "provenance": {
-            "trainer": "training/pix2pix/train.py (pix2pix, Isola et al. 2017, as in Durrant 2022)",
-            "checkpoint": ck_path.name,
-            "steps": ck["step"],
-            "epochs": round(ck["step"] / spe, 3),
-            "planned_steps": ck["schedule"]["const_steps"] + ck["schedule"]["decay_steps"],
-            "train_wall_s": round(ck["wall_s"], 1),
-            # A warm start (e.g. the same style trained at 256² first): its steps and time add to the above.
-            "initialised_from": ck.get("init"),
-            **chain_totals(ck),
-            "device": cfg["device"], "bf16": cfg["bf16"],
-            "data": {k: ck["data"].get(k) for k in ("n_train", "view_ids", "n_val", "split", "val_split",
-                                                    "source_size", "size", "sketch_resize")},
-            "hyperparameters": {"generator": f"unet_{multiple}", **arch, "norm": "instance", "ndf": cfg["ndf"],
-                                "discriminator": "patchgan_70" if cfg.get("lambda_gan", 1.0) > 0 else None,
-                                "gan_loss": "vanilla" if cfg.get("lambda_gan", 1.0) > 0 else None,
-                                "lambda_gan": cfg.get("lambda_gan", 1.0),
-                                "lambda_ssim": cfg.get("lambda_ssim", 0.0),
-                                "batch_size": cfg["batch_size"], "lr": cfg["lr"], "beta1": cfg["beta1"],
-                                "lambda_l1": cfg["lambda_l1"], "epochs_const": cfg["epochs"],
-                                "epochs_decay": cfg["epochs_decay"], "jitter": cfg["jitter"], "flips": False,
-                                "seed": cfg["seed"]},
-            "git_commit": ck.get("git_commit"),
-            "export_git_commit": D.git_commit(),
-            "torch": ck.get("torch"), "onnx_opset": OPSET, "onnxruntime": ort.__version__, "weights": weights,
-            "golden_source": golden_src,
-        },
-        "quality": {},
+    provenance = {
+        "trainer": "training/pix2pix/train.py (pix2pix, Isola et al. 2017, as in Durrant 2022)",
+        "checkpoint": ck_path.name,
+        "steps": ck["step"],
+        "epochs": round(ck["step"] / spe, 3),
+        "planned_steps": ck["schedule"]["const_steps"] + ck["schedule"]["decay_steps"],
+        "train_wall_s": round(ck["wall_s"], 1),
+        # A warm start (e.g. the same style trained at 256² first): its steps and time add to the above.
+        "initialised_from": ck.get("init"),
+        **chain_totals(ck),
+        "device": cfg["device"], "bf16": cfg["bf16"],
+        "data": {k: ck["data"].get(k) for k in ("n_train", "view_ids", "n_val", "split", "val_split",
+                                                "source_size", "size", "sketch_resize")},
+        "hyperparameters": {"generator": f"unet_{multiple}", **arch, "norm": "instance", "ndf": cfg["ndf"],
+                            "discriminator": "patchgan_70" if cfg.get("lambda_gan", 1.0) > 0 else None,
+                            "gan_loss": "vanilla" if cfg.get("lambda_gan", 1.0) > 0 else None,
+                            "lambda_gan": cfg.get("lambda_gan", 1.0),
+                            "lambda_ssim": cfg.get("lambda_ssim", 0.0),
+                            "batch_size": cfg["batch_size"], "lr": cfg["lr"], "beta1": cfg["beta1"],
+                            "lambda_l1": cfg["lambda_l1"], "epochs_const": cfg["epochs"],
+                            "epochs_decay": cfg["epochs_decay"], "jitter": cfg["jitter"], "flips": False,
+                            "seed": cfg["seed"]},
+        "git_commit": ck.get("git_commit"),
+        "export_git_commit": D.git_commit(),
+        "torch": ck.get("torch"), "onnx_opset": OPSET, "onnxruntime": ort.__version__, "weights": weights,
+        "golden_source": golden_src,
     }
 
     if args.manifest.is_file():
@@ -299,23 +320,41 @@ def export(args) -> int:
             raise ExportError(f"{args.manifest}: not a {MANIFEST_FORMAT} version 1 manifest")
     else:
         manifest = {"format": MANIFEST_FORMAT, "version": 1, "models": []}
+    if args.scale_step and (args.scale_step % multiple or args.scale_min_ssim is None):
+        raise ExportError(f"--scale-step must be a multiple of {multiple}, with --scale-min-ssim")
     models = manifest.setdefault("models", [])
-    old = next((m for m in models if m.get("id") == model_id), None)
-    if args.scale_step:
-        if args.scale_step % multiple or args.scale_min_ssim is None:
-            raise ExportError(f"--scale-step must be a multiple of {multiple}, with --scale-min-ssim")
-        entry["scaling"] = {"multiple_of": args.scale_step, "min_ssim": args.scale_min_ssim}
-    if old is not None and old.get("sha256") == digest:
-        entry["quality"] = old.get("quality", {})  # same weights: the measured quality still holds
-    if old is not None:
-        models[models.index(old)] = entry
-    else:
-        models.append(entry)
+    for st in styles:
+        entry = {
+            "id": ids[st],
+            "style": st,
+            "display_name": DISPLAY_NAMES[st],
+            "description": args.description or DESCRIPTIONS[st],
+            "sizes": sizes,
+            "file": onnx_path.name,
+            "sha256": digest,
+            "input": "sketch",
+            "output": outputs[st],
+            "sketch_version": ck["data"]["sketch_version"],
+            "golden": {"input": gin_path.name, "output": gout_paths[st].name, "tolerance": args.tolerance,
+                       "bf16": bf16[st]},
+            "provenance": {**provenance, **({"styles": styles} if multi else {})},
+            "quality": {},
+        }
+        if args.scale_step:
+            entry["scaling"] = {"multiple_of": args.scale_step, "min_ssim": args.scale_min_ssim}
+        old = next((m for m in models if m.get("id") == ids[st]), None)
+        if old is not None and old.get("sha256") == digest:
+            entry["quality"] = old.get("quality", {})  # same weights: the measured quality still holds
+        if old is not None:
+            models[models.index(old)] = entry
+        else:
+            models.append(entry)
+        print(f"{'updated' if old else 'added'} {ids[st]!r} (output {outputs[st]!r}) in {args.manifest}")
     tmp = args.manifest.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(manifest, indent=2) + "\n")
     tmp.replace(args.manifest)
     print(f"wrote {onnx_path} ({onnx_path.stat().st_size / 1e6:.1f} MB, {weights}, sha256 {digest[:16]}…), "
-          f"{gin_path.name}, {gout_path.name}; {'updated' if old else 'added'} {model_id!r} in {args.manifest}")
+          f"{gin_path.name}, {', '.join(p.name for p in gout_paths.values())}")
     return 0
 
 

@@ -30,18 +30,19 @@ def epoch_order(seed: int, epoch: int, n: int) -> torch.Tensor:
     return torch.randperm(n, generator=torch.Generator().manual_seed((seed * 7_919 + epoch + 1) % (2 ** 63)))
 
 
-def batch_tensors(sketches: np.ndarray, targets: np.ndarray, idx: list[int], size: int, jitter: float,
+def batch_tensors(sketches: np.ndarray, targets: list[np.ndarray], idx: list[int], size: int, jitter: float,
                   rng: torch.Generator | None) -> tuple[torch.Tensor, torch.Tensor]:
-    """NCHW float in [-1, 1]; with jitter, both images get the same resize and crop."""
+    """NCHW float in [-1, 1]: the sketches, and the teacher renders of each style in `targets` stacked on
+    the channel axis (3 per style); with jitter, all images get the same resize and crop."""
     a = torch.from_numpy(D.to_tensor_np(np.stack([sketches[i] for i in idx])))
-    b = torch.from_numpy(D.to_tensor_np(np.stack([targets[i] for i in idx])))
+    b = torch.cat([torch.from_numpy(D.to_tensor_np(np.stack([t[i] for i in idx]))) for t in targets], 1)
     load = int(round(size * jitter))
     if rng is None or load == size:
         return a, b
     ab = torch.cat([a, b], 1)
     # Bicubic like the original's PIL resize; clamp the overshoot back into range.
     ab = F.interpolate(ab, size=(load, load), mode="bicubic", align_corners=False).clamp_(-1, 1)
-    out = torch.empty(len(idx), 6, size, size)
+    out = torch.empty(len(idx), ab.shape[1], size, size)
     for k in range(len(idx)):
         y, x = (int(v) for v in torch.randint(0, load - size + 1, (2,), generator=rng))
         out[k] = ab[k, :, y:y + size, x:x + size]
@@ -50,21 +51,22 @@ def batch_tensors(sketches: np.ndarray, targets: np.ndarray, idx: list[int], siz
 
 class AlignedData:
     """train.py's training split (--split, first --max-views) and validation split
-    (--val-split, first --val-max; empty, with a warning, if absent) at --size.
+    (--val-split, first --val-max; empty, with a warning, if absent) at --size, for every style of
+    --style (targets and val_targets: one array per style, memory-mapped caches).
     Raises data.DataError if the training split cannot be read."""
 
     def __init__(self, args):
-        views = D.list_views(args.data_dir, args.split, args.source_size, args.style)
+        self.styles = tuple(args.styles)
+        views = D.list_views(args.data_dir, args.split, args.source_size, self.styles)
         if args.max_views is not None:
             if args.max_views < 1:
                 raise D.DataError(f"--max-views must be at least 1, got {args.max_views}")
             views = views[: args.max_views]
         load = dict(cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin, progress=tqdm)
-        self.sketches, self.targets = D.load_arrays(views, args.split, args.source_size, args.size, args.style, **load)
+        self.sketches, self.targets = self._load(views, args.split, args, load)
         try:
-            vviews = D.list_views(args.data_dir, args.val_split, args.source_size, args.style)[: args.val_max]
-            self.val_sketches, self.val_targets = D.load_arrays(vviews, args.val_split, args.source_size, args.size,
-                                                                args.style, **load)
+            vviews = D.list_views(args.data_dir, args.val_split, args.source_size, self.styles)[: args.val_max]
+            self.val_sketches, self.val_targets = self._load(vviews, args.val_split, args, load)
         except D.DataError as e:
             log.warning("no validation (%s)", e)
             vviews, self.val_sketches, self.val_targets = [], None, None
@@ -79,6 +81,13 @@ class AlignedData:
                      "source_size": args.source_size, "size": args.size, "sketch_version": D.sketch_version(views),
                      "sketch_resize": args.sketch_resize if args.size != args.source_size else "none",
                      "data_dir": str(args.data_dir), "view_ids": f"{views[0].id}-{views[-1].id}"}
+
+    def _load(self, views, split, args, load) -> tuple[np.ndarray, list[np.ndarray]]:
+        targets = []
+        for style in self.styles:  # the sketch cache is shared by the styles: built once
+            sketches, t = D.load_arrays(views, split, args.source_size, args.size, style, **load)
+            targets.append(t)
+        return sketches, targets
 
     def batch(self, step: int) -> tuple[torch.Tensor, torch.Tensor]:
         """(sketches, teacher renders) of training step `step`, jittered, on the CPU."""

@@ -29,9 +29,9 @@ def to_tensor(png: Path) -> np.ndarray:
     return (img / np.float32(127.5) - np.float32(1.0)).transpose(2, 0, 1)[None].copy()
 
 
-def measure(model: Path, golden_in: Path, golden_out: Path) -> dict:
-    """The bf16 tolerance entry for the manifest (with what was measured)."""
-    y = make_session(model, "openvino-bf16").run(["render"], {"sketch": to_tensor(golden_in)})[0]
+def measure(model: Path, golden_in: Path, golden_out: Path, output: str = "render") -> dict:
+    """The bf16 tolerance entry for the manifest (with what was measured) of the graph's `output`."""
+    y = make_session(model, "openvino-bf16").run([output], {"sketch": to_tensor(golden_in)})[0]
     d = np.abs(y - np.load(golden_out))
     max_d, mean_d = float(d.max()), float(d.mean())
     if mean_d > MEAN_ABS:

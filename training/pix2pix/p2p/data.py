@@ -43,6 +43,22 @@ class DataError(Exception):
     """A dataset problem the user must fix (missing files, wrong layout)."""
 
 
+def parse_styles(text: str) -> tuple[str, ...]:
+    """'chalk', 'chalk,simple_surf' or 'all' -> styles in STYLES order (DataError if unknown or empty)."""
+    names = list(STYLES) if text.strip() == "all" else [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in names if s not in STYLES]
+    if bad or not names:
+        raise DataError(f"unknown style(s) {bad or text!r}: expected {', '.join(STYLES)}, a comma-separated "
+                        "list of them, or 'all'")
+    return tuple(s for s in STYLES if s in names)
+
+
+def styles_tag(styles) -> str:
+    """A run's name part: the style, or 'all' / 'a+b' for a multi-style generator."""
+    styles = tuple(styles)
+    return "all" if styles == STYLES else "+".join(styles)
+
+
 @dataclass
 class View:
     id: str
@@ -61,8 +77,9 @@ class View:
         raise AssertionError(self.dist)
 
 
-def list_views(data_dir: Path, split: str, source_size: int, style: str) -> list[View]:
-    """Finished views (those with meta.json) that have a render in `style`, sorted by id."""
+def list_views(data_dir: Path, split: str, source_size: int, style: str | tuple[str, ...]) -> list[View]:
+    """Finished views (those with meta.json) that have a render in `style` (every style of a tuple), sorted by id."""
+    styles = (style,) if isinstance(style, str) else tuple(style)
     root = data_dir / split / str(source_size) / "views"
     if not root.is_dir():
         raise DataError(f"no views at {root} (build them with training/dataset/make_dataset.py)")
@@ -73,13 +90,13 @@ def list_views(data_dir: Path, split: str, source_size: int, style: str) -> list
             continue  # still being built
         meta = json.loads(meta_path.read_text())
         files = meta.get("files", {})
-        if style not in files or not (d / files[style]).is_file():
+        if not all(s in files and (d / files[s]).is_file() for s in styles):
             continue
         if not (d / files.get("sketch", "sketch.png")).is_file():
             raise DataError(f"{d}: meta.json lists no readable sketch")
         views.append(View(d.name, d, meta))
     if not views:
-        raise DataError(f"no finished views with a {style!r} render under {root}")
+        raise DataError(f"no finished views with a {'/'.join(styles)} render under {root}")
     versions = {v.meta.get("sketch_version") for v in views}
     if len(versions) != 1 or None in versions:
         raise DataError(f"{root}: views disagree on sketch_version: {sorted(map(str, versions))}")

@@ -77,8 +77,12 @@ class Pix2Pix:
         torch.manual_seed(args.seed)
         self.arch = {"num_downs": args.num_downs, "ngf": args.ngf, "dropout": not args.no_dropout,
                      "upsample": args.upsample}
+        self.styles = tuple(getattr(args, "styles", (args.style,)))
+        if len(self.styles) > 1:
+            self.arch["styles"] = list(self.styles)
         self.G = build_generator(self.arch).to(device)
-        self.D = PatchDiscriminator(in_ch=6, ndf=args.ndf).to(device)
+        # D judges the sketch with every style's render at once.
+        self.D = PatchDiscriminator(in_ch=3 + 3 * len(self.styles), ndf=args.ndf).to(device)
         init_weights(self.G)
         init_weights(self.D)
         self.opt_G = torch.optim.Adam(self.G.parameters(), lr=args.lr, betas=(args.beta1, 0.999))
@@ -136,20 +140,23 @@ class Pix2Pix:
                 "opt_G": self.opt_G.state_dict(), "opt_D": self.opt_D.state_dict(),
                 "sched_G": self.sched_G.state_dict(), "sched_D": self.sched_D.state_dict()}
 
-    def validate(self, data) -> tuple[float, float, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
-        """Mean L1 (training units) and SSIM (8-bit images, as evaluate.py measures it) of G in eval mode
-        over data's validation views (a p2p.aligned.AlignedData), and the first view's
-        (sketch, teacher, generated) for a preview."""
+    def validate(self, data) -> tuple[float, dict[str, float], tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+        """Mean L1 (training units, over all styles) and SSIM per style (8-bit images, as evaluate.py
+        measures it) of G in eval mode over data's validation views (a p2p.aligned.AlignedData), and the
+        first view's (sketch, teacher, generated) for a preview (3 channels per style)."""
         self.G.eval()
-        total, ssim, first = 0.0, 0.0, None
+        total, ssim, first = 0.0, dict.fromkeys(self.styles, 0.0), None
         with torch.no_grad(), torch.autocast(**self.amp):
             for i in range(len(data.val_views)):
                 a, b = data.val_pair(i)
                 fake = self.G(a.to(self.device)).float().cpu()
                 total += F.l1_loss(fake, b).item()
-                ssim += structural_similarity(np.asarray(data.val_targets[i]), D.to_image_np(fake.numpy()),
-                                              channel_axis=-1, data_range=255)
+                for k, style in enumerate(self.styles):
+                    out = D.to_image_np(fake[:, 3 * k:3 * k + 3].numpy())
+                    ssim[style] += structural_similarity(np.asarray(data.val_targets[k][i]), out,
+                                                         channel_axis=-1, data_range=255)
                 if i == 0:
                     first = (a[0], b[0], fake[0])
         self.G.train()
-        return total / len(data.val_views), ssim / len(data.val_views), first
+        n = len(data.val_views)
+        return total / n, {s: v / n for s, v in ssim.items()}, first

@@ -10,6 +10,10 @@ Upsampling is configurable: `nearest` / `bilinear` (resize-convolution: resize
 x2, then a 3x3 convolution; avoids the checkerboard artefacts of strided
 transposed convolutions, Odena et al. 2016) or `convtranspose` (the original).
 
+A multi-style generator (arch["styles"]) is the same U-Net with 3 output
+channels per style: every layer but the last convolution is shared, so the
+styles cost one network's time and bytes.
+
 Discriminator: the 70x70 PatchGAN (n_layers=3) on the concatenated
 (sketch, image) pair, with the same norm.
 """
@@ -119,5 +123,7 @@ def init_weights(net: nn.Module, gain: float = 0.02) -> None:
 
 
 def build_generator(arch: dict) -> UnetGenerator:
-    return UnetGenerator(num_downs=arch["num_downs"], ngf=arch["ngf"], dropout=arch["dropout"],
-                         upsample=arch["upsample"])
+    # An RGB output per style; arch["styles"] exists only for multi-style generators, so single-style
+    # checkpoints (all the earlier ones) keep their arch dict and warm-start each other as before.
+    return UnetGenerator(out_ch=3 * len(arch.get("styles", (None,))), num_downs=arch["num_downs"], ngf=arch["ngf"],
+                         dropout=arch["dropout"], upsample=arch["upsample"])

@@ -19,7 +19,9 @@ FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf"
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     g = ap.add_argument_group("data")
-    g.add_argument("--style", required=True, choices=D.STYLES)
+    g.add_argument("--style", required=True,
+                   help=f"one of {', '.join(D.STYLES)}; several, comma-separated, or 'all': one generator with a "
+                        "shared trunk and an RGB output per style (the styles are learnt together)")
     g.add_argument("--size", type=int, default=512, help="training size (multiple of 128, <= --source-size)")
     g.add_argument("--data-dir", type=Path, default=D.DEFAULT_DATA_DIR)
     g.add_argument("--source-size", type=int, default=512, help="size of the dataset's views")
@@ -69,10 +71,15 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--val-every", type=int, default=1000)
     g.add_argument("--val-max", type=int, default=32, help="held-out views used for validation L1")
     a = ap.parse_args(argv)
+    try:
+        a.styles = D.parse_styles(a.style)
+    except D.DataError as e:
+        ap.error(f"--style: {e}")
+    a.style = ",".join(a.styles)  # canonical: checkpoints compare it on --resume
     if a.size % 2 ** a.num_downs:
         ap.error(f"--size {a.size} must be divisible by {2 ** a.num_downs} (2**--num-downs)")
     if a.run_dir is None:
-        a.run_dir = DEFAULT_RUNS / f"{a.style}-{a.size}"
+        a.run_dir = DEFAULT_RUNS / f"{D.styles_tag(a.styles)}-{a.size}"
     if a.jitter < 1.0:
         ap.error("--jitter must be >= 1")
     if a.steps is not None and a.steps < 1:

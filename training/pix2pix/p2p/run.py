@@ -55,9 +55,14 @@ class StopSignal:
 
 
 def preview(path: Path, sketch: torch.Tensor, target: torch.Tensor, fake: torch.Tensor) -> None:
-    imgs = [D.to_image_np(t[None].float().numpy()) for t in (sketch, target, fake)]
+    """sketch | teacher | generator, one row per style."""
+    def img(t: torch.Tensor) -> np.ndarray:
+        return D.to_image_np(t[None].float().numpy())
+
+    rows = [np.concatenate([img(sketch), img(target[k:k + 3]), img(fake[k:k + 3])], axis=1)
+            for k in range(0, target.shape[0], 3)]
     path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(np.concatenate(imgs, axis=1)).save(path)
+    Image.fromarray(np.concatenate(rows, axis=0)).save(path)
 
 
 class TrainRun:
@@ -200,13 +205,17 @@ class TrainRun:
         quality-against-training-time curve), and a preview; nothing without validation views."""
         if not self.data.val_views:
             return
-        val_l1, val_ssim, first = self.model.validate(self.data)
+        val_l1, by_style, first = self.model.validate(self.data)
         preview(self.dir / "previews" / f"step-{step:08d}.png", *first)
         n = len(self.data.val_views)
-        self.log.info("step %d: validation L1 %.4f, SSIM %.4f (%d held-out views, %.0f s of training)",
-                      step, val_l1, val_ssim, n, self.wall_s)
-        self.jlog.write(type="val", step=step, val_l1=round(val_l1, 6), val_ssim=round(val_ssim, 5), n=n,
-                        wall_s=round(self.wall_s, 1))
+        val_ssim = sum(by_style.values()) / len(by_style)
+        per = "" if len(by_style) == 1 else " (" + ", ".join(f"{s} {v:.4f}" for s, v in by_style.items()) + ")"
+        self.log.info("step %d: validation L1 %.4f, SSIM %.4f%s (%d held-out views, %.0f s of training)",
+                      step, val_l1, val_ssim, per, n, self.wall_s)
+        self.jlog.write(type="val", step=step, val_l1=round(val_l1, 6), val_ssim=round(val_ssim, 5),
+                        **({} if len(by_style) == 1 else {"val_ssim_by_style": {s: round(v, 5) for s, v in
+                                                                                 by_style.items()}}),
+                        n=n, wall_s=round(self.wall_s, 1))
 
     def save(self, step: int) -> Path:
         state = checkpoint.make_state(step, self.wall_s, self.model, config_dict(self.args), self.schedule,

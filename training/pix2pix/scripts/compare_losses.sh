@@ -8,9 +8,10 @@
 #   training/pix2pix/scripts/compare_losses.sh                 # chalk, 256², 3000 steps, the first 300 train views
 #   STYLE=simple_surf SIZE=512 STEPS=1500 VIEWS=600 training/pix2pix/scripts/compare_losses.sh
 #   VARIANTS="l1 l1_ssim50" training/pix2pix/scripts/compare_losses.sh
+#   STYLE=all VARIANTS=l1_ssim50 training/pix2pix/scripts/compare_losses.sh   # one generator for all styles
 #
-# Results: $OUT/<variant>/eval/report.json and contact_sheet.png, and the table
-# $OUT/summary.md (also printed).
+# Results: $OUT/<variant>/eval/report.json and contact_sheet.png (a multi-style
+# STYLE: eval-<style>/ for each), and the table $OUT/summary.md (also printed).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 top="$(cd "$here/.." && pwd)"  # training/pix2pix
@@ -21,9 +22,13 @@ STEPS="${STEPS:-3000}"
 VIEWS="${VIEWS:-300}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
-OUT="${OUT:-$HOME/.cache/prot2prot/compare/$STYLE-$SIZE-$STEPS}"
+OUT="${OUT:-$HOME/.cache/prot2prot/compare/${STYLE//,/+}-$SIZE-$STEPS}"
 VARIANTS="${VARIANTS:-l1 l1_ssim50 l1_gan}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
+# The styles one generator learns (train.py --style: one, a comma-separated list, or all).
+styles=$("$py" -c 'import sys; sys.path.insert(0, sys.argv[1]); from p2p.data import parse_styles; print(*parse_styles(sys.argv[2]))' "$top" "$STYLE")
+multi=$([ "$(wc -w <<<"$styles")" -gt 1 ] && echo 1 || echo "")
+eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi; }
 
 # The variants: train.py loss options (the rest of the recipe is train_style.sh's).
 args_of() {
@@ -47,29 +52,35 @@ for v in $VARIANTS; do
         "$py" "$top/train.py" --style "$STYLE" --size "$SIZE" --steps "$STEPS" --max-views "$VIEWS" --bf16 \
             --device "$DEVICE" --threads "$THREADS" --run-dir "$dir" --val-every 1000000 $args "${start[@]}"
     fi
-    if [ ! -f "$dir/eval/report.json" ]; then
-        "$py" "$top/export.py" --checkpoint "$dir" --manifest "$OUT/models/manifest.json" --id "$STYLE-$SIZE-$v" \
-            --sizes "$SIZE"
-        "$py" "$top/evaluate.py" --manifest "$OUT/models/manifest.json" --id "$STYLE-$SIZE-$v" --size "$SIZE" \
-            --source-size 512 --timing-sizes "" --out-dir "$dir/eval"
-    fi
+    template="$([ -n "$multi" ] && echo '{style}' || echo "$STYLE")-$SIZE-$v"
+    for st in $styles; do
+        [ -f "$(eval_dir "$dir" "$st")/report.json" ] && continue
+        if ! grep -q "\"id\": \"${template/\{style\}/$st}\"" "$OUT/models/manifest.json" 2>/dev/null; then
+            "$py" "$top/export.py" --checkpoint "$dir" --manifest "$OUT/models/manifest.json" --id "$template" \
+                --sizes "$SIZE"
+        fi
+        "$py" "$top/evaluate.py" --manifest "$OUT/models/manifest.json" --id "${template/\{style\}/$st}" \
+            --size "$SIZE" --source-size 512 --timing-sizes "" --out-dir "$(eval_dir "$dir" "$st")"
+    done
 done
 
-"$py" - "$OUT" $VARIANTS <<'EOF' | tee "$OUT/summary.md"
+"$py" - "$OUT" "$multi" "$styles" $VARIANTS <<'EOF' | tee "$OUT/summary.md"
 import json, sys
 from pathlib import Path
-out, variants = Path(sys.argv[1]), sys.argv[2:]
-print("| variant | CPU s/step | SSIM | close | mid | far | PSNR dB | sharpness | checkerboard | colour error C/N/O/S/P |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+out, multi, styles, variants = Path(sys.argv[1]), sys.argv[2], sys.argv[3].split(), sys.argv[4:]
+print("| variant | style | CPU s/step | SSIM | close | mid | far | PSNR dB | sharpness | checkerboard | "
+      "colour error C/N/O/S/P |")
+print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
 for v in variants:
-    q = json.loads((out / v / "eval" / "report.json").read_text())["quality"]
     log = [json.loads(l) for l in (out / v / "log.jsonl").read_text().splitlines()]
     steps = [r for r in log if r.get("type") == "train"]
     sps = sum(r["cpu_s_per_step"] for r in steps) / max(1, len(steps))
-    d = q["by_distance"]
-    err = q.get("element_colour_error", {})
-    cols = "/".join(str(err.get(g, {}).get("mean", "-")) for g in ("C", "N", "O", "S", "P"))
-    print(f"| {v} | {sps:.3f} | {q['ssim']:.4f} | {d['close'].get('ssim', float('nan')):.4f} | "
-          f"{d['mid'].get('ssim', float('nan')):.4f} | {d['far'].get('ssim', float('nan')):.4f} | "
-          f"{q['psnr_db']:.2f} | {q.get('sharpness_ratio')} | {q.get('checkerboard_ratio')} | {cols} |")
+    for st in styles:
+        q = json.loads((out / v / (f"eval-{st}" if multi else "eval") / "report.json").read_text())["quality"]
+        d = q["by_distance"]
+        err = q.get("element_colour_error", {})
+        cols = "/".join(str(err.get(g, {}).get("mean", "-")) for g in ("C", "N", "O", "S", "P"))
+        print(f"| {v} | {st} | {sps:.3f} | {q['ssim']:.4f} | {d['close'].get('ssim', float('nan')):.4f} | "
+              f"{d['mid'].get('ssim', float('nan')):.4f} | {d['far'].get('ssim', float('nan')):.4f} | "
+              f"{q['psnr_db']:.2f} | {q.get('sharpness_ratio')} | {q.get('checkerboard_ratio')} | {cols} |")
 EOF
