@@ -46,13 +46,15 @@ build: setup
 run: build
 	$(BIN) serve
 
-# The plumbing test model (never a product model): fixed-seed U-Net-like
-# ONNX graph, golden input sketched by the CLI, golden output from Python.
+# The plumbing test models (never product models): fixed-seed U-Net-like
+# ONNX graphs, golden input sketched by the CLI, golden outputs from Python;
+# $(TEST_MODEL)-multi holds one file with an output per style.
 test-model: build
 	mkdir -p $(TEST_MODEL)
 	$(BIN) sketch $(EXAMPLE) --size 128 --viewport '{"fit": true, "euler": {"x": 20, "y": -30}}' \
 		--out $(TEST_MODEL)/golden-source.png
-	$(VPY) tests/reference/build_test_model.py --out $(TEST_MODEL) --golden-input $(TEST_MODEL)/golden-source.png
+	$(VPY) tests/reference/build_test_model.py --out $(TEST_MODEL) --golden-input $(TEST_MODEL)/golden-source.png \
+		--multi-out $(TEST_MODEL)-multi
 
 # The paired training set (sketch + three teacher renders per view, 512²)
 # under ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
@@ -105,6 +107,7 @@ lint:
 test: setup lint test-model
 	cargo test --locked --release
 	$(BIN) verify --models $(TEST_MODEL)
+	$(BIN) verify --models $(TEST_MODEL)-multi
 	$(BIN) verify --models models
 	$(MAKE) test-web
 	$(MAKE) test-bad-inputs

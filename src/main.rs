@@ -11,7 +11,7 @@ use prot2prot::colorize::Colorize;
 use prot2prot::encode::{self, Encoding, Format};
 use prot2prot::error::Error;
 use prot2prot::generator::Backend;
-use prot2prot::models::{Manifest, ModelArgs, Registry, load_on};
+use prot2prot::models::{self, Manifest, ModelArgs, Registry, Sessions, load_on};
 use prot2prot::pipeline::{self, RenderRequest};
 use prot2prot::selection::{self, ColorBy, Selections};
 use prot2prot::sketch::{Layers, SketchMode};
@@ -558,6 +558,8 @@ fn verify(a: ModelArgs) -> Result<(), Failure> {
     // beside it when another backend serves.
     let env = prot2prot::generator::environment(a.session.ort_lib.as_deref())
         .map_err(|e| Failure::Model(e.to_string()))?;
+    // Entries naming one file share its CPU session here too.
+    let mut cpu_sessions = Sessions::new(env, a.session.intra_threads);
     let mut failed = 0;
     for m in &registry.models {
         println!(
@@ -573,11 +575,10 @@ fn verify(a: ModelArgs) -> Result<(), Failure> {
             let path = a.models.join(&m.entry.file);
             match load_on(
                 &a.models,
-                env,
                 &m.entry,
                 &path,
                 Backend::CPU_F32,
-                a.session.intra_threads,
+                &mut cpu_sessions,
             ) {
                 Ok((_, r)) => println!("PASS {:<24} {}", "", r.summary()),
                 Err(e) => {
@@ -611,13 +612,54 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
     if manifest.models.is_empty() {
         println!("no models in {}", a.models.display());
     }
-    for m in &manifest.models {
-        let size = std::fs::metadata(a.models.join(&m.file))
-            .map(|md| format!("{:.1} MB", md.len() as f64 / 1e6))
-            .unwrap_or_else(|_| "missing".into());
+    // A file holding several styles (one graph output each) is listed, and
+    // its bytes counted, once: with its first entry.
+    let keys: Vec<PathBuf> = manifest
+        .models
+        .iter()
+        .map(|m| models::file_key(&a.models.join(&m.file)))
+        .collect();
+    let mut files: Vec<(&PathBuf, &str)> = Vec::new();
+    let (mut bytes, mut missing) = (0u64, 0usize);
+    for (m, key) in manifest.models.iter().zip(&keys) {
+        let shared = keys.iter().filter(|k| *k == key).count() > 1;
+        let size = match files.iter().find(|(k, _)| *k == key) {
+            Some((_, first)) => format!("shares {} with {first}", m.file),
+            None => {
+                files.push((key, &m.id));
+                match std::fs::metadata(key) {
+                    Ok(md) => {
+                        bytes += md.len();
+                        format!("{:.1} MB", md.len() as f64 / 1e6)
+                    }
+                    Err(_) => {
+                        missing += 1;
+                        "missing".into()
+                    }
+                }
+            }
+        };
+        let output = if shared {
+            format!(" (output {})", m.output)
+        } else {
+            String::new()
+        };
         println!(
-            "{:<24} style {:<14} {:<16} sizes {:?}  sketch {}  {}",
-            m.id, m.style, m.display_name, m.sizes, m.sketch_version, size
+            "{:<24} style {:<14} {:<16} sizes {:?}  sketch {}  {size}{output}",
+            m.id, m.style, m.display_name, m.sizes, m.sketch_version
+        );
+    }
+    if files.len() < manifest.models.len() {
+        println!(
+            "{} models in {} file(s), {:.1} MB{}",
+            manifest.models.len(),
+            files.len(),
+            bytes as f64 / 1e6,
+            if missing > 0 {
+                format!(" ({missing} missing)")
+            } else {
+                String::new()
+            }
         );
     }
     Ok(())

@@ -4,6 +4,10 @@
 //! creates the session once, and runs the in-process reference check: the
 //! golden input (a real sketch) must reproduce the golden output computed by
 //! Python onnxruntime at export time within `tolerance`.
+//!
+//! One ONNX file may hold several styles, one graph output each: entries
+//! that name the same file share one session per backend ([`Sessions`]),
+//! each reading its own `output` and checked against its own golden output.
 
 use std::path::{Path, PathBuf};
 
@@ -13,7 +17,7 @@ use sha2::{Digest, Sha256};
 
 use crate::error::ModelError;
 use crate::generator::backend::{self, Backend, Precision};
-use crate::generator::{self, Generator, SessionOptions};
+use crate::generator::{self, Generator, SessionOptions, SharedSession};
 use crate::sketch::SketchMode;
 
 /// The flags of every command that loads models: where they are and how
@@ -271,6 +275,76 @@ pub fn sha256_file(path: &Path) -> std::io::Result<String> {
     Ok(hex::encode(Sha256::digest(&bytes)))
 }
 
+/// What identifies a model file: `dir/a.onnx`, `dir/./a.onnx` and a link
+/// to it are one file (and share one session).
+pub fn file_key(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// What loading builds once per model file, for every entry naming it: the
+/// file's sha256 and one session per backend. Failures are kept too, so a
+/// file that does not build on a backend is tried there once, and every
+/// entry of it is told the same reason.
+pub struct Sessions {
+    env: &'static ort::environment::Environment,
+    intra_threads: usize,
+    // Few files and backends: a list, keyed by the canonical path.
+    hashes: Vec<(PathBuf, Result<String, String>)>,
+    sessions: Vec<(PathBuf, Backend, Result<SharedSession, ModelError>)>,
+}
+
+impl Sessions {
+    pub fn new(env: &'static ort::environment::Environment, intra_threads: usize) -> Sessions {
+        Sessions {
+            env,
+            intra_threads,
+            hashes: Vec::new(),
+            sessions: Vec::new(),
+        }
+    }
+
+    /// The sha256 of `path`, read once.
+    pub fn sha256(&mut self, path: &Path) -> Result<String, String> {
+        let key = file_key(path);
+        if let Some((_, r)) = self.hashes.iter().find(|(p, _)| *p == key) {
+            return r.clone();
+        }
+        let r = sha256_file(path).map_err(|e| e.to_string());
+        self.hashes.push((key, r.clone()));
+        r
+    }
+
+    /// Drops what is kept for the file `key` ([`file_key`]); generators
+    /// made from its sessions keep theirs.
+    pub fn forget(&mut self, key: &Path) {
+        self.hashes.retain(|(p, _)| p != key);
+        self.sessions.retain(|(p, _, _)| p != key);
+    }
+
+    /// The session for `path` on `backend`, built on first use.
+    pub fn session(&mut self, path: &Path, backend: Backend) -> Result<SharedSession, ModelError> {
+        let key = file_key(path);
+        let i = match self
+            .sessions
+            .iter()
+            .position(|(p, b, _)| *p == key && *b == backend)
+        {
+            Some(i) => i,
+            None => {
+                let r = SharedSession::load(self.env, path, backend, self.intra_threads);
+                self.sessions.push((key, backend, r));
+                self.sessions.len() - 1
+            }
+        };
+        self.sessions[i].2.as_ref().cloned().map_err(|e| match e {
+            // Session creation fails with these two; the text is what counts.
+            ModelError::Backend(m) => ModelError::Backend(m.clone()),
+            ModelError::Runtime(m) => ModelError::Runtime(m.clone()),
+            other => ModelError::Runtime(other.to_string()),
+        })
+    }
+}
+
 impl Manifest {
     pub fn read(dir: &Path) -> Result<Manifest, ModelError> {
         let path = dir.join("manifest.json");
@@ -322,31 +396,80 @@ impl Registry {
         if opts.ep != generator::EpChoice::Cpu {
             registry.plugin_error = plugin.err();
         }
-        for entry in manifest.models {
+        let mut sessions = Sessions::new(env, opts.intra_threads);
+        let files: Vec<PathBuf> = manifest
+            .models
+            .iter()
+            .map(|e| file_key(&dir.join(&e.file)))
+            .collect();
+        for (i, entry) in manifest.models.into_iter().enumerate() {
             let id = entry.id.clone();
-            match load_one(dir, env, entry, &plan, opts.intra_threads) {
+            match load_one(dir, entry, &plan, &mut sessions) {
                 Ok(m) => registry.models.push(m),
                 Err(error) => registry.refused.push(Refused { id, error }),
+            }
+            // After a file's last entry, its sessions no entry kept are freed.
+            if !files[i + 1..].contains(&files[i]) {
+                sessions.forget(&files[i]);
             }
         }
         Ok(registry)
     }
 
-    /// One inference per model and served size: the first run at a shape
+    /// One inference per session and served size: the first run at a shape
     /// compiles kernels for it (OpenVINO especially), so the service does
-    /// this before it accepts requests. Returns (model, size, seconds).
+    /// this before it accepts requests. Models sharing a session warm up
+    /// together, in one run computing all of their outputs. Returns
+    /// (models, comma-separated; size; seconds), one row per run.
     pub fn warm_up(&self) -> Result<Vec<(String, u32, f64)>, ModelError> {
         let mut out = Vec::new();
-        for m in &self.models {
-            for &size in &m.entry.sizes {
+        for group in self.by_session() {
+            let mut sizes: Vec<u32> = Vec::new();
+            for m in &group {
+                for &size in &m.entry.sizes {
+                    if !sizes.contains(&size) {
+                        sizes.push(size);
+                    }
+                }
+            }
+            for size in sizes {
+                let users: Vec<&LoadedModel> = group
+                    .iter()
+                    .copied()
+                    .filter(|m| m.entry.sizes.contains(&size))
+                    .collect();
+                let mut outputs: Vec<&str> = Vec::new();
+                for m in &users {
+                    if !outputs.contains(&m.generator.output()) {
+                        outputs.push(m.generator.output());
+                    }
+                }
+                let ids: Vec<&str> = users.iter().map(|m| m.entry.id.as_str()).collect();
                 // A black sketch (no atoms): the background pixels of a real one.
                 let x = Array4::<f32>::from_elem((1, 3, size as usize, size as usize), -1.0);
                 let t = std::time::Instant::now();
-                m.generator.run(x.view())?;
-                out.push((m.entry.id.clone(), size, t.elapsed().as_secs_f64()));
+                let g = &users[0].generator;
+                g.session().run(g.input(), x.view(), &outputs)?;
+                out.push((ids.join(","), size, t.elapsed().as_secs_f64()));
             }
         }
         Ok(out)
+    }
+
+    /// The served models grouped by the session they share, in manifest order.
+    pub fn by_session(&self) -> Vec<Vec<&LoadedModel>> {
+        let mut groups: Vec<Vec<&LoadedModel>> = Vec::new();
+        for m in &self.models {
+            let s = m.generator.session();
+            match groups
+                .iter_mut()
+                .find(|g| g[0].generator.session().same_as(s))
+            {
+                Some(g) => g.push(m),
+                None => groups.push(vec![m]),
+            }
+        }
+        groups
     }
 
     /// All models loaded and none refused.
@@ -432,17 +555,18 @@ impl Registry {
 
 fn load_one(
     dir: &Path,
-    env: &ort::environment::Environment,
     entry: ModelEntry,
     plan: &[Backend],
-    intra_threads: usize,
+    sessions: &mut Sessions,
 ) -> Result<LoadedModel, ModelError> {
     let path = dir.join(&entry.file);
     let invalid = |message: String| ModelError::Invalid {
         id: entry.id.clone(),
         message,
     };
-    let actual = sha256_file(&path).map_err(|e| invalid(format!("{}: {e}", path.display())))?;
+    let actual = sessions
+        .sha256(&path)
+        .map_err(|e| invalid(format!("{}: {e}", path.display())))?;
     if !actual.eq_ignore_ascii_case(&entry.sha256) {
         return Err(ModelError::Checksum {
             id: entry.id.clone(),
@@ -465,7 +589,7 @@ fn load_one(
     let mut fallbacks = Vec::new();
     let mut last = None;
     for &b in plan {
-        match load_on(dir, env, &entry, &path, b, intra_threads) {
+        match load_on(dir, &entry, &path, b, sessions) {
             Ok((generator, reference)) => {
                 return Ok(LoadedModel {
                     entry,
@@ -490,14 +614,15 @@ fn load_one(
     })
 }
 
-/// A session for `entry` on `backend`, checked against its golden output.
+/// A generator for `entry` on `backend` (on the session of `path` there,
+/// shared with the other entries naming that file), checked against the
+/// entry's golden output.
 pub fn load_on(
     dir: &Path,
-    env: &ort::environment::Environment,
     entry: &ModelEntry,
     path: &Path,
     backend: Backend,
-    intra_threads: usize,
+    sessions: &mut Sessions,
 ) -> Result<(Generator, ReferenceCheck), ModelError> {
     // Before building a session: no tolerance, no check, no serving.
     let tolerance = entry
@@ -510,14 +635,9 @@ pub fn load_on(
                 backend.precision_name()
             ),
         })?;
-    let generator = Generator::load(
-        env,
-        path,
-        &entry.input,
-        &entry.output,
-        backend,
-        intra_threads,
-    )?;
+    let generator = sessions
+        .session(path, backend)?
+        .generator(&entry.input, &entry.output)?;
     let reference = reference_check(dir, entry, &generator, tolerance)?;
     if !reference.passed {
         return Err(ModelError::ReferenceMismatch {

@@ -226,6 +226,21 @@ fn models_lists_the_manifest() {
         s.contains("test-unet") && s.contains("p2p-precise-1"),
         "{s}"
     );
+    // A file holding several styles: listed and counted with its first entry.
+    let multi = common::test_models_multi();
+    let o = run(&["models", "--models", multi.to_str().unwrap()]);
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        s.matches("shares test-multi.onnx with test-multi-a")
+            .count(),
+        2,
+        "{s}"
+    );
+    assert!(
+        s.contains("(output render_c)") && s.contains("3 models in 1 file(s), 0.0 MB"),
+        "{s}"
+    );
 }
 
 #[test]

@@ -179,3 +179,158 @@ fn the_openvino_bf16_path_matches_python_and_stays_near_f32() {
         "vs f32: max {max}, mean {mean}"
     );
 }
+
+/// The multi-style test model's manifest, to tamper with in a copy.
+fn multi_manifest(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn entries_naming_one_file_share_one_session_and_each_serve_their_output() {
+    let dir = common::test_models_multi();
+    for opts in [
+        SessionOptions::default(),
+        SessionOptions::default().cpu_f32(),
+    ] {
+        let registry = Registry::load(&dir, &opts).unwrap();
+        assert!(registry.ready(), "{:?}", registry.refused);
+        assert_eq!(registry.models.len(), 3);
+        assert_eq!(registry.by_session().len(), 1, "one session for one file");
+        let first = registry.models[0].generator.session();
+        assert!(
+            registry
+                .models
+                .iter()
+                .all(|m| m.generator.session().same_as(first))
+        );
+        let img = image::open(dir.join("test-multi.golden-in.png"))
+            .unwrap()
+            .to_rgb8();
+        let input = generator::to_tensor(&img);
+        let goldens: Vec<Array4<f32>> = registry
+            .models
+            .iter()
+            .map(|m| ndarray_npy::read_npy(dir.join(&m.entry.golden.output)).unwrap())
+            .collect();
+        for (i, m) in registry.models.iter().enumerate() {
+            assert!(m.reference.passed, "{}", m.reference.summary());
+            let ours = m.generator.run(input.view()).unwrap();
+            let (differing, max, _) = compare(&ours, &goldens[i]);
+            if m.generator.backend == Backend::CPU_F32 {
+                assert_eq!(differing, 0, "{}: max |Δ| = {max:e}", m.entry.id);
+            }
+            assert!(max <= m.entry.golden.tolerance, "{}: {max:e}", m.entry.id);
+            // Its own output, not a neighbour's.
+            for (j, other) in goldens.iter().enumerate() {
+                if j != i {
+                    assert!(
+                        compare(&ours, other).1 > 0.01,
+                        "{} = output {j}",
+                        m.entry.id
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn warm_up_runs_once_per_session_and_size() {
+    let registry = Registry::load(
+        &common::test_models_multi(),
+        &SessionOptions::default().cpu_f32(),
+    )
+    .unwrap();
+    let runs: Vec<(String, u32)> = registry
+        .warm_up()
+        .unwrap()
+        .into_iter()
+        .map(|(ids, size, _)| (ids, size))
+        .collect();
+    // Three entries, eight (entry, size) pairs, one session: three runs.
+    let all = "test-multi-a,test-multi-b,test-multi-c".to_string();
+    assert_eq!(
+        runs,
+        [
+            (all.clone(), 64),
+            (all, 128),
+            ("test-multi-a,test-multi-b".to_string(), 256)
+        ]
+    );
+}
+
+#[test]
+fn an_output_the_graph_lacks_is_refused_and_the_file_still_serves_the_others() {
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&common::test_models_multi(), dir.path());
+    let mut m = multi_manifest(dir.path());
+    let mut bad = m["models"][0].clone();
+    bad["id"] = "test-multi-z".into();
+    bad["style"] = "test_z".into();
+    bad["output"] = "render_z".into();
+    m["models"].as_array_mut().unwrap().insert(1, bad);
+    std::fs::write(dir.path().join("manifest.json"), m.to_string()).unwrap();
+
+    let registry = Registry::load(dir.path(), &SessionOptions::default()).unwrap();
+    let ids: Vec<&str> = registry
+        .models
+        .iter()
+        .map(|m| m.entry.id.as_str())
+        .collect();
+    assert_eq!(ids, ["test-multi-a", "test-multi-b", "test-multi-c"]);
+    assert_eq!(registry.by_session().len(), 1);
+    assert_eq!(registry.refused.len(), 1);
+    let r = &registry.refused[0];
+    let e = r.error.to_string();
+    assert_eq!(r.id, "test-multi-z");
+    assert!(
+        e.contains("\"render_z\"") && e.contains(r#"outputs ["render_a", "render_b", "render_c"]"#),
+        "{e}"
+    );
+}
+
+#[test]
+fn sessions_are_shared_per_file_and_backend() {
+    // The plumbing model beside the multi-style one: two files, two sessions.
+    // Entry b's tolerance only the CPU EP meets (it computed the golden
+    // output): b falls back to its own CPU session while a and c share the
+    // first backend's, unless that is the CPU EP too.
+    let dir = tempfile::tempdir().unwrap();
+    // The multi-style manifest last: it is the one kept.
+    common::copy_dir(&common::test_models(), dir.path());
+    common::copy_dir(&common::test_models_multi(), dir.path());
+    let mut m = multi_manifest(dir.path());
+    let single: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::test_models().join("manifest.json")).unwrap(),
+    )
+    .unwrap();
+    m["models"][1]["golden"]["tolerance"] = 1e-12.into();
+    m["models"]
+        .as_array_mut()
+        .unwrap()
+        .push(single["models"][0].clone());
+    std::fs::write(dir.path().join("manifest.json"), m.to_string()).unwrap();
+
+    let registry = Registry::load(dir.path(), &SessionOptions::default()).unwrap();
+    assert!(registry.ready(), "{:?}", registry.refused);
+    let [a, b, c, unet] = &registry.models[..] else {
+        panic!("four models served")
+    };
+    assert_eq!(b.generator.backend, Backend::CPU_F32);
+    assert!(a.generator.session().same_as(c.generator.session()));
+    assert!(!unet.generator.session().same_as(a.generator.session()));
+    if a.generator.backend == Backend::CPU_F32 {
+        assert!(b.generator.session().same_as(a.generator.session()));
+        assert_eq!(registry.by_session().len(), 2);
+    } else {
+        assert!(
+            b.fallbacks
+                .iter()
+                .any(|f| f.contains("reference check failed")),
+            "{:?}",
+            b.fallbacks
+        );
+        assert!(!b.generator.session().same_as(a.generator.session()));
+        assert_eq!(registry.by_session().len(), 3);
+    }
+}

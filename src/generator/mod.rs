@@ -1,4 +1,4 @@
-//! The generator stage: one ONNX Runtime session per model, on the
+//! The generator stage: one ONNX Runtime session per model file, on the
 //! execution provider [`backend`] chose ([`runtime`] finds and loads the
 //! libraries), and the tensor conversions of the original (NCHW,
 //! x/127.5 − 1, and back to bytes with clamping).
@@ -7,13 +7,13 @@ pub mod backend;
 pub mod runtime;
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use image::RgbImage;
 use ndarray::{Array4, ArrayView4};
 use ort::environment::Environment;
-use ort::session::Session;
 use ort::session::builder::GraphOptimizationLevel;
+use ort::session::{OutputSelector, RunOptions, Session};
 use ort::value::TensorRef;
 
 use crate::error::ModelError;
@@ -56,25 +56,26 @@ impl SessionOptions {
 const OPENVINO_EP: &str = "OpenVINOExecutionProvider";
 const CPU_EP: &str = "CPUExecutionProvider";
 
-/// One ONNX session, created once and reused. `Session::run` needs
-/// exclusive access, so concurrent callers take turns; each run already
-/// uses all intra-op threads.
-pub struct Generator {
-    session: Mutex<Session>,
-    input: String,
-    output: String,
+/// One ONNX Runtime session, created once per model file and backend and
+/// shared by the [`Generator`]s that read its outputs (one per style when a
+/// file holds several). `Session::run` needs exclusive access, so callers
+/// take turns, across styles too; each run already uses all intra-op threads.
+#[derive(Clone)]
+pub struct SharedSession {
+    session: Arc<Mutex<Session>>,
+    path: PathBuf,
+    inputs: Vec<String>,
+    outputs: Vec<String>,
     pub backend: Backend,
 }
 
-impl Generator {
+impl SharedSession {
     pub fn load(
         env: &Environment,
         path: &Path,
-        input: &str,
-        output: &str,
         backend: Backend,
         intra_threads: usize,
-    ) -> Result<Generator, ModelError> {
+    ) -> Result<SharedSession, ModelError> {
         let map = |e: ort::Error<_>| ModelError::Runtime(e.to_string());
         let mut builder = Session::builder(env)?
             .with_optimization_level(GraphOptimizationLevel::All)
@@ -110,46 +111,107 @@ impl Generator {
         let session = builder
             .commit_from_file(path)
             .map_err(|e| ModelError::Runtime(format!("{}: {e}", path.display())))?;
-        let has = |names: Vec<&str>, want: &str| names.contains(&want);
-        if !has(session.inputs().iter().map(|o| o.name()).collect(), input)
-            || !has(session.outputs().iter().map(|o| o.name()).collect(), output)
-        {
-            return Err(ModelError::Runtime(format!(
-                "{}: expected input {input:?} and output {output:?}, the graph has inputs {:?} and outputs {:?}",
-                path.display(),
-                session
-                    .inputs()
-                    .iter()
-                    .map(|o| o.name())
-                    .collect::<Vec<_>>(),
-                session
-                    .outputs()
-                    .iter()
-                    .map(|o| o.name())
-                    .collect::<Vec<_>>()
-            )));
-        }
-        Ok(Generator {
-            session: Mutex::new(session),
-            input: input.to_string(),
-            output: output.to_string(),
+        let names = |o: &[ort::value::Outlet]| o.iter().map(|o| o.name().to_string()).collect();
+        Ok(SharedSession {
+            inputs: names(session.inputs()),
+            outputs: names(session.outputs()),
+            session: Arc::new(Mutex::new(session)),
+            path: path.to_path_buf(),
             backend,
         })
     }
 
-    /// Runs the network on an NCHW float tensor.
-    pub fn run(&self, input: ArrayView4<f32>) -> Result<Array4<f32>, ModelError> {
-        let tensor = TensorRef::from_array_view(input)?;
+    /// The graph's output names.
+    pub fn outputs(&self) -> &[String] {
+        &self.outputs
+    }
+
+    /// Whether `other` is this very session (not merely the same file).
+    pub fn same_as(&self, other: &SharedSession) -> bool {
+        Arc::ptr_eq(&self.session, &other.session)
+    }
+
+    /// A generator reading `output`, fed through `input`; both must be in the graph.
+    pub fn generator(&self, input: &str, output: &str) -> Result<Generator, ModelError> {
+        let has = |names: &[String], want: &str| names.iter().any(|n| n == want);
+        if !has(&self.inputs, input) || !has(&self.outputs, output) {
+            return Err(ModelError::Runtime(format!(
+                "{}: expected input {input:?} and output {output:?}, the graph has inputs {:?} and outputs {:?}",
+                self.path.display(),
+                self.inputs,
+                self.outputs
+            )));
+        }
+        Ok(Generator {
+            session: self.clone(),
+            input: input.to_string(),
+            output: output.to_string(),
+            backend: self.backend,
+        })
+    }
+
+    /// Runs the network on an NCHW float tensor fed to `input`, returning
+    /// only `outputs`, in that order. ONNX Runtime 1.31 still runs every
+    /// node (measured: asking one output of three costs the same, even with
+    /// heavy per-output heads); selecting spares the others' buffers.
+    pub fn run(
+        &self,
+        input: &str,
+        x: ArrayView4<f32>,
+        outputs: &[&str],
+    ) -> Result<Vec<Array4<f32>>, ModelError> {
+        let selector = outputs
+            .iter()
+            .fold(OutputSelector::no_default(), |s, &name| s.with(name));
+        let options = RunOptions::new()?.with_outputs(selector);
+        let tensor = TensorRef::from_array_view(x)?;
         let mut session = self
             .session
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let outputs = session.run(ort::inputs![self.input.as_str() => tensor])?;
-        let view = outputs[self.output.as_str()].try_extract_array::<f32>()?;
-        let out = view
-            .into_dimensionality::<ndarray::Ix4>()
-            .map_err(|e| ModelError::Runtime(format!("output is not 4-D: {e}")))?;
-        Ok(out.to_owned())
+        let values = session.run_with_options(ort::inputs![input => tensor], &options)?;
+        outputs
+            .iter()
+            .map(|&name| {
+                let value = values.get(name).ok_or_else(|| {
+                    ModelError::Runtime(format!("the run returned no output {name:?}"))
+                })?;
+                let view = value.try_extract_array::<f32>()?;
+                let out = view
+                    .into_dimensionality::<ndarray::Ix4>()
+                    .map_err(|e| ModelError::Runtime(format!("output {name:?} is not 4-D: {e}")))?;
+                Ok(out.to_owned())
+            })
+            .collect()
+    }
+}
+
+/// One output of a [`SharedSession`]: what a model entry serves.
+pub struct Generator {
+    session: SharedSession,
+    input: String,
+    output: String,
+    pub backend: Backend,
+}
+
+impl Generator {
+    /// Runs the network on an NCHW float tensor; only this generator's
+    /// output is asked for.
+    pub fn run(&self, input: ArrayView4<f32>) -> Result<Array4<f32>, ModelError> {
+        let mut out = self.session.run(&self.input, input, &[&self.output])?;
+        Ok(out.pop().expect("one output asked for, one returned"))
+    }
+
+    pub fn session(&self) -> &SharedSession {
+        &self.session
+    }
+
+    pub fn input(&self) -> &str {
+        &self.input
+    }
+
+    pub fn output(&self) -> &str {
+        &self.output
     }
 }
 

@@ -26,6 +26,20 @@ pub fn test_models() -> PathBuf {
     dir
 }
 
+/// The multi-style test model (one file, an output per style) that
+/// `make test-model` writes beside the plumbing model.
+pub fn test_models_multi() -> PathBuf {
+    let mut dir = test_models().into_os_string();
+    dir.push("-multi");
+    let dir = PathBuf::from(dir);
+    assert!(
+        dir.join("manifest.json").is_file(),
+        "multi-style test model missing in {}: run `make test-model`",
+        dir.display()
+    );
+    dir
+}
+
 pub fn python() -> PathBuf {
     std::env::var_os("PROT2PROT_PYTHON")
         .map(PathBuf::from)

@@ -5,7 +5,12 @@ from a fixed seed, plus its golden output from Python onnxruntime and a
 manifest in the product format. It exercises the Rust generator path; it is
 never a product model and never listed in models/manifest.json.
 
-usage: build_test_model.py --out DIR --golden-input SKETCH.png
+With --multi-out it also writes a multi-style model there, shaped as
+training/pix2pix/export.py exports one: the same trunk, one last convolution
+with 3 channels per style, and a named Tanh output per style, each output its
+own manifest entry (own style, own golden output) naming the one file.
+
+usage: build_test_model.py --out DIR --golden-input SKETCH.png [--multi-out DIR]
 """
 import argparse
 import hashlib
@@ -19,9 +24,16 @@ from onnx import TensorProto, helper, numpy_helper
 from PIL import Image
 
 SEED = 20221212
+# The multi-style model: (id suffix, style, output name, sizes). One entry
+# serves fewer sizes, so warm-up covers the union of the sizes of a session.
+MULTI = [
+    ("a", "test_a", "render_a", [64, 128, 256]),
+    ("b", "test_b", "render_b", [64, 128, 256]),
+    ("c", "test_c", "render_c", [64, 128]),
+]
 
 
-def build_graph(rng: np.random.Generator) -> onnx.ModelProto:
+def build_graph(rng: np.random.Generator, outputs=("render",)) -> onnx.ModelProto:
     inits = []
     nodes = []
 
@@ -62,15 +74,24 @@ def build_graph(rng: np.random.Generator) -> onnx.ModelProto:
     e2 = act(inorm(conv(e1, "e2c", 8, 16), "e2n", 16), "e2", "LeakyRelu", alpha=0.2)
     d1 = act(inorm(conv(e2, "d1c", 16, 8, transpose=True), "d1n", 8), "d1", "Relu")
     nodes.append(helper.make_node("Concat", [d1, e1], ["skip"], axis=1))
-    out = conv("skip", "d2c", 16, 3, transpose=True)
-    act(out, "render", "Tanh")
+    # A single output draws exactly the weights it always did (same file, same sha256).
+    out = conv("skip", "d2c", 16, 3 * len(outputs), transpose=True)
+    if len(outputs) == 1:
+        act(out, outputs[0], "Tanh")
+    else:
+        for k, name in enumerate(outputs):
+            ends = [name + "_start", name + "_end", name + "_axis"]
+            for n, v in zip(ends, [3 * k, 3 * k + 3, 1]):
+                inits.append(numpy_helper.from_array(np.array([v], np.int64), n))
+            nodes.append(helper.make_node("Slice", [out, *ends], [name + "_rgb"]))
+            act(name + "_rgb", name, "Tanh")
 
     dims = [1, 3, "height", "width"]
     graph = helper.make_graph(
         nodes,
-        "prot2prot_test_unet",
+        "prot2prot_test_unet" if len(outputs) == 1 else "prot2prot_test_unet_multi",
         [helper.make_tensor_value_info("sketch", TensorProto.FLOAT, dims)],
-        [helper.make_tensor_value_info("render", TensorProto.FLOAT, dims)],
+        [helper.make_tensor_value_info(n, TensorProto.FLOAT, dims) for n in outputs],
         inits,
     )
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
@@ -84,10 +105,49 @@ def to_tensor(png: pathlib.Path) -> np.ndarray:
     return (img / np.float32(127.5) - np.float32(1.0)).transpose(2, 0, 1)[None].copy()
 
 
+def write_multi(out: pathlib.Path, golden_input: pathlib.Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    model_path = out / "test-multi.onnx"
+    names = [name for _, _, name, _ in MULTI]
+    onnx.save(build_graph(np.random.default_rng(SEED + 1), tuple(names)), model_path)
+
+    golden_in = out / "test-multi.golden-in.png"
+    Image.open(golden_input).convert("RGB").save(golden_in)
+    session = ort.InferenceSession(str(model_path), providers=["CPUExecutionProvider"])
+    goldens = session.run(names, {"sketch": to_tensor(golden_in)})
+    for a, b in zip(goldens, goldens[1:]):
+        assert np.abs(a - b).max() > 0.01, "the styles must differ"
+    sha = hashlib.sha256(model_path.read_bytes()).hexdigest()
+    entries = []
+    for (suffix, style, name, sizes), golden in zip(MULTI, goldens):
+        gout = f"test-multi-{suffix}.golden-out.npy"
+        np.save(out / gout, golden.astype(np.float32))
+        entries.append({
+            "id": f"test-multi-{suffix}",
+            "style": style,
+            "display_name": f"Test multi {suffix}",
+            "description": "Random fixed-seed weights; one file, one graph output per style.",
+            "sizes": sizes,
+            "file": model_path.name,
+            "sha256": sha,
+            "input": "sketch",
+            "output": name,
+            "sketch_version": "p2p-precise-1",
+            "golden": {"input": golden_in.name, "output": gout, "tolerance": 1e-4},
+            "provenance": {"built_by": "tests/reference/build_test_model.py --multi-out",
+                           "seed": SEED + 1, "golden_size": Image.open(golden_in).size[0]},
+            "quality": {},
+        })
+    manifest = {"format": "prot2prot-models", "version": 1, "models": entries}
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+    print(f"wrote {model_path} ({len(names)} outputs) and manifest ({model_path.stat().st_size} bytes)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=pathlib.Path, required=True)
     ap.add_argument("--golden-input", type=pathlib.Path, required=True)
+    ap.add_argument("--multi-out", type=pathlib.Path, help="also write the multi-style test model here")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
 
@@ -129,6 +189,8 @@ def main() -> None:
     }
     (args.out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     print(f"wrote {model_path} and manifest ({model_path.stat().st_size} bytes)")
+    if args.multi_out:
+        write_multi(args.multi_out, args.golden_input)
 
 
 if __name__ == "__main__":
