@@ -78,10 +78,12 @@ pub struct ModelEntry {
 /// and its render is resized (Lanczos3) — measured against 2048² teacher
 /// renders, this beat running the network at 2048² (SSIM 0.93 vs 0.90 for
 /// chalk: the network invents ring and blotch textures at four times its
-/// training scale), at a quarter of the cost. Served only where the quality
-/// measured that way (`quality.by_size.<size>.ssim`) reaches `min_ssim`;
-/// between two measured sizes the worse counts, above the largest measured
-/// size nothing is served.
+/// training scale), at a quarter of the cost. Downscaling works the same
+/// way: 256² from the 512² render measured SSIM 0.87–0.88 against 0.83–0.85
+/// for a network trained at 256². Served only where the quality measured
+/// that way (`quality.by_size.<size>.ssim`) reaches `min_ssim`; between two
+/// measured sizes the worse counts, outside the measured sizes nothing is
+/// served.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scaling {
@@ -150,14 +152,18 @@ impl ModelEntry {
         let Some(scaling) = &self.scaling else {
             return SizeFit::Refused(format!("{} serves only its listed sizes", self.id));
         };
-        let smallest = self.sizes.iter().copied().min().unwrap_or(0);
-        if size < smallest || scaling.multiple_of == 0 || size % scaling.multiple_of != 0 {
+        if scaling.multiple_of == 0 || size % scaling.multiple_of != 0 {
             return SizeFit::Refused(format!(
-                "sizes from {smallest} up are served in steps of {}",
+                "other sizes are served in steps of {}",
                 scaling.multiple_of
             ));
         }
         let measured = self.measured_ssim();
+        // Below the smallest listed size the render is downscaled: served
+        // only from a size measured that way up (e.g. 256² from 512²).
+        if let Some(&(first, _)) = measured.first().filter(|&&(first, _)| size < first) {
+            return SizeFit::Refused(format!("its quality is measured from {first}² up only"));
+        }
         let below = measured.iter().rev().find(|&&(s, _)| s <= size);
         let Some(&(above_size, above_ssim)) = measured.iter().find(|&&(s, _)| s >= size) else {
             return SizeFit::Refused(format!(
@@ -737,6 +743,14 @@ mod tests {
             unreachable!()
         };
         assert!(why.contains("measured up to 2048"), "{why}");
+        let SizeFit::Refused(why) = e.fits(256) else {
+            unreachable!()
+        };
+        assert!(why.contains("measured from 512² up"), "{why}");
+        // Measured downscaled from 512² (as the shipped models are), 256² is served.
+        let down = entry(Some(scaling.clone()), &[(256, 0.90), (512, 0.89)]);
+        assert_eq!(down.fits(256), SizeFit::Scaled { ssim: 0.90 });
+        assert_eq!(down.inference_size(256), 512);
         assert_eq!(e.largest_size(), 2048);
         assert_eq!(
             [512, 768, 1024, 2048].map(|n| e.inference_size(n)),

@@ -1289,8 +1289,9 @@ async fn a_transparent_background_takes_its_alpha_from_the_sketch_coverage() {
     assert_detail(&problem(r, 422).await, "background");
 }
 
-/// Sizes above a model's own are served where the manifest's measured SSIM
-/// admits them, refused with 422 where it does not, and listed in /v1/styles.
+/// Sizes other than a model's own (above, and below by downscaling) are
+/// served where the manifest's measured SSIM admits them, refused with 422
+/// where it does not, and listed in /v1/styles.
 #[tokio::test]
 async fn scaled_sizes_follow_the_measured_quality() {
     let dir = tempfile::tempdir().unwrap();
@@ -1299,10 +1300,10 @@ async fn scaled_sizes_follow_the_measured_quality() {
     let mut manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let entry = &mut manifest["models"][0];
-    entry["sizes"] = serde_json::json!([256, 512]);
+    entry["sizes"] = serde_json::json!([512]);
     entry["scaling"] = serde_json::json!({"multiple_of": 256, "min_ssim": 0.8});
     entry["quality"] = serde_json::json!({"by_size": {
-        "512": {"ssim": 0.9}, "1024": {"ssim": 0.85}, "2048": {"ssim": 0.7}}});
+        "256": {"ssim": 0.82}, "512": {"ssim": 0.9}, "1024": {"ssim": 0.85}, "2048": {"ssim": 0.7}}});
     std::fs::write(&path, manifest.to_string()).unwrap();
     let s = Server::start_with(dir.path(), &[]).await;
     let c = reqwest::Client::new();
@@ -1313,7 +1314,7 @@ async fn scaled_sizes_follow_the_measured_quality() {
         "image/png",
     )
     .await;
-    for size in [768u32, 1024] {
+    for size in [256u32, 768, 1024] {
         let img = image_of(
             render_5iy4(&c, &s, json!({"size": size}), None).await,
             "image/png",
@@ -1333,7 +1334,7 @@ async fn scaled_sizes_follow_the_measured_quality() {
     let st = get_json(&c, &s, "/v1/styles").await;
     let style = &st["styles"][0];
     assert_eq!(style["sizes"], json!([256, 512, 768, 1024]), "{st}");
-    assert_eq!(style["scaled_sizes"], json!([768, 1024]), "{st}");
+    assert_eq!(style["scaled_sizes"], json!([256, 768, 1024]), "{st}");
     assert_eq!(style["ssim_by_size"]["2048"], 0.7, "{st}");
     assert_eq!(style["models"][0]["scaling"]["min_ssim"], 0.8, "{st}");
 }

@@ -271,7 +271,7 @@ def main(argv=None) -> int:
     quality = {
         "evaluated_with": "training/pix2pix/evaluate.py",
         "split": args.split, "size": size, "n_views": len(rows),
-        **({"inferred_at": args.infer_size, "upscale": "Lanczos (PIL)"} if args.infer_size else {}),
+        **({"inferred_at": args.infer_size, "resize": "Lanczos (PIL)"} if args.infer_size else {}),
         "metric": "scikit-image SSIM (channel_axis=-1, data_range=255) and PSNR vs the teacher render",
         "backend": args.backend,
         **{k: v for k, v in summary(rows).items() if k != "n"},

@@ -1,48 +1,50 @@
 #!/usr/bin/env bash
-# Export one style's two trained generators into models/ (fp16-stored weights when
-# the output stays within half a grey level): <style>-256 serves 256,
-# <style>-512 serves 512 and 1024, and scaled sizes (multiples of 256 up to the largest
-# size measured, 2048 from `make dataset-2048`) where their SSIM reaches SCALE_MIN_SSIM; then measure them on the held-out test split
-# at each size and store the results in their manifest entries. Sizes without test views (e.g. no 1024² teacher renders
-# yet) are reported and skipped.
+# Export a style's trained 512² generator (the curriculum's last stage) into models/ as
+# <style>-512 (fp16-stored weights when the output stays within half a grey level),
+# then measure it on the held-out test split at every size it may serve and store
+# the results in its manifest entry:
+#   512, 1024  the network at that size (its listed sizes);
+#   256        the 512² render downscaled (it measured better than a 256² model:
+#              SSIM 0.88 vs 0.84, README "Sizes");
+#   2048       the 1024² render upscaled (needs `make dataset-2048`).
+# Scaled sizes (multiples of 256) are served where their SSIM reaches SCALE_MIN_SSIM.
+# STYLE "all" exports a shared-trunk generator (train.py --style all): one file,
+# one entry per style. Sizes without test views are reported and skipped.
 #
 #   training/pix2pix/scripts/export_style.sh chalk
-#   RUNS=~/.cache/prot2prot/runs-v2 STAGES=512 training/pix2pix/scripts/export_style.sh chalk   # only <style>-512
+#   training/pix2pix/scripts/export_style.sh all
+#   RUNS=~/.cache/prot2prot/runs-v2 training/pix2pix/scripts/export_style.sh chalk
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 top="$(cd "$here/.." && pwd)"  # training/pix2pix
 repo="$(cd "$top/../.." && pwd)"
 py="$top/.venv/bin/python"
-style="${1:?usage: export_style.sh STYLE (simple_surf, chalk or chalk_shadow)}"
+style="${1:?usage: export_style.sh STYLE (simple_surf, chalk, chalk_shadow, or all)}"
 RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
 MODELS="${MODELS:-$repo/models}"
 DATA="${PROT2PROT_DATASET:-$HOME/.cache/prot2prot/dataset}"
-STAGES="${STAGES:-256 512}"
 # The least SSIM vs the teacher at which a scaled size is served (models/manifest.json `scaling`).
-SCALE_MIN_SSIM="${SCALE_MIN_SSIM:-0.88}"
+SCALE_MIN_SSIM="${SCALE_MIN_SSIM:-0.87}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
-want() { [[ " $STAGES " == *" $1 "* ]]; }
+styles=$("$py" -c 'import sys; sys.path.insert(0, sys.argv[1]); from p2p.data import parse_styles; print(*parse_styles(sys.argv[2]))' "$top" "$style")
+multi=$([ "$(wc -w <<<"$styles")" -gt 1 ] && echo 1 || echo "")
+template=$([ -n "$multi" ] && echo "{style}-512" || echo "$style-512")
+run_dir="$RUNS/$style-512"  # as train_style.sh names it
 
-# Per-size models, as in the paper: the 256² stage serves 256 (it measured better
-# there than the 512² model), the 512² stage serves 512 and 1024.
-for stage in 256 512; do
-    want "$stage" || continue
-    id="$style-$stage"
-    sizes=$([ "$stage" = 256 ] && echo 256 || echo 512,1024)
-    scale=$([ "$stage" = 256 ] && echo "" || echo "--scale-step 256 --scale-min-ssim $SCALE_MIN_SSIM")
-    # shellcheck disable=SC2086
-    "$py" "$top/export.py" --checkpoint "$RUNS/$id" --manifest "$MODELS/manifest.json" --id "$id" \
-        --sizes "$sizes" --fp16-weights $scale
-    timing="$sizes"  # timed once, with the model's first evaluation
-    evaluated="$sizes$([ -n "$scale" ] && echo ,2048)"
-    for size in ${evaluated//,/ }; do
+"$py" "$top/export.py" --checkpoint "$run_dir" --manifest "$MODELS/manifest.json" --id "$template" \
+    --sizes 512,1024 --fp16-weights --scale-step 256 --scale-min-ssim "$SCALE_MIN_SSIM"
+timing="512,1024"  # timed once, with the file's first evaluation
+for st in $styles; do
+    id="${template/\{style\}/$st}"
+    for size in 512 1024 256 2048; do
         source=$(( size < 512 ? 512 : size ))
         if ! compgen -G "$DATA/test/$source/views/*/meta.json" >/dev/null; then
             echo "== $id $size²: no test views at $DATA/test/$source, not evaluated"
             continue
         fi
-        # Scaled sizes are served from the 1024² render, resized (models::Scaling): measured the same way.
+        # Scaled sizes are served from a listed size's render, resized (models::Scaling): measured the same way.
         scaled=()
+        if [ "$size" = 256 ]; then scaled=(--infer-size 512 --extra-split ""); fi
         if [ "$size" -gt 1024 ]; then scaled=(--infer-size 1024 --extra-split ""); fi
         "$py" "$top/evaluate.py" --manifest "$MODELS/manifest.json" --id "$id" --size "$size" \
             --source-size "$source" --data-dir "$DATA" --timing-sizes "$timing" --timing-runs 7 --write-quality \

@@ -5,7 +5,7 @@
 #            first 182 train views (the split was still being rendered);
 #   round 2: 512² continued on all 600 train views at lr 1e-4 (1800 steps for
 #            simple_surf, 1500 for chalk and chalk_shadow).
-# <style>-256 ships from round 1, <style>-512 from round 2. Resumable like
+# <style>-512 ships from round 2 (it also serves 256², downscaled). Resumable like
 # train_style.sh (rerun after an interruption). Runs go under $ROOT (default
 # ~/.cache/prot2prot/repro); models/ is overwritten only by the final export
 # (MODELS= to write elsewhere). Weights match the shipped ones to float
@@ -25,5 +25,4 @@ RUNS="$ROOT/runs" STEPS_256=4000 STEPS_512=1200 THREADS="${THREADS:-1}" \
     "$here/train_style.sh" "$style" --max-views 182 --val-every 500 --ckpt-every 250
 RUNS="$ROOT/runs-v2" INIT_RUNS="$ROOT/runs" STAGES=512 STEPS_512="$steps2" THREADS="${THREADS:-2}" \
     "$here/train_style.sh" "$style" --lr 1e-4 --val-every 300 --ckpt-every 150
-RUNS="$ROOT/runs" STAGES=256 "$here/export_style.sh" "$style"
-RUNS="$ROOT/runs-v2" STAGES=512 "$here/export_style.sh" "$style"
+RUNS="$ROOT/runs-v2" "$here/export_style.sh" "$style"
