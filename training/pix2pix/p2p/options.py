@@ -14,6 +14,8 @@ from .paths import DEFAULT_RUNS
 FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
                    "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
+# Their values in checkpoints written before the option existed.
+BEFORE_OPTION = {"lambda_ssim": 0.0}
 
 
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:

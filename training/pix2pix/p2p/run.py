@@ -28,7 +28,7 @@ from . import data as D
 from .aligned import AlignedData
 from .logs import JsonLog, StepLog, setup_logging
 from .model import Pix2Pix
-from .options import FIXED_ON_RESUME, config_dict
+from .options import BEFORE_OPTION, FIXED_ON_RESUME, config_dict
 
 
 class Abort(Exception):
@@ -145,8 +145,8 @@ class TrainRun:
         ck = checkpoint.read(ck_path)
         if ck is None:
             raise Abort(2)
-        changed = {k: (ck["config"].get(k), getattr(args, k)) for k in FIXED_ON_RESUME
-                   if ck["config"].get(k) != getattr(args, k)}
+        was = {k: ck["config"].get(k, BEFORE_OPTION.get(k)) for k in FIXED_ON_RESUME}
+        changed = {k: (was[k], getattr(args, k)) for k in FIXED_ON_RESUME if was[k] != getattr(args, k)}
         if changed:
             self.log.error("--resume: these settings differ from the checkpoint (checkpoint, now): %s", changed)
             raise Abort(2)

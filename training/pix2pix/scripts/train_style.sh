@@ -15,8 +15,10 @@
 # stage 2 from stage 1; the manifest's provenance keeps the whole chain.
 # STAGES="512" runs only that stage (default "256 512").
 #
-# Defaults are the shipped models' recipe: L1 only (--lambda-gan 0; see README.md
-# for why at this compute budget), bf16 autocast, batch 1.
+# Defaults: L1 + 50 x (1 - SSIM) (LAMBDA_SSIM; it beat L1 alone and L1 + PatchGAN at
+# equal steps, README.md "Loss comparison"), no GAN (--lambda-gan 0), bf16 autocast,
+# batch 1. The shipped round-2 models were L1 only: reproduce_shipped.sh sets LAMBDA_SSIM=0.
+# STYLE "all" trains one generator for the three styles (an output per style).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 top="$(cd "$here/.." && pwd)"  # training/pix2pix
@@ -31,6 +33,7 @@ THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
 INIT_RUNS="${INIT_RUNS:-}"
 STAGES="${STAGES:-256 512}"
+LAMBDA_SSIM="${LAMBDA_SSIM:-50}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 
 stage() {
@@ -44,7 +47,7 @@ stage() {
     local start=("$@")
     if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume); fi
     echo "== $style $size²: $steps steps -> $dir"
-    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan 0 --device "$DEVICE" \
+    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan 0 --lambda-ssim "$LAMBDA_SSIM" --device "$DEVICE" \
         --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
 }
 
