@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use prot2prot::generator::{EpChoice, PrecisionChoice, SessionOptions};
-use prot2prot::models::Registry;
+use prot2prot::models::{Registry, SizeFit};
 use prot2prot::pipeline::{self, RenderRequest};
 use prot2prot::structure::{Filters, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
@@ -57,7 +57,13 @@ fn bench(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("render_5iy4_fit/{backend}"));
         group.sample_size(10).warm_up_time(Duration::from_secs(1));
         for m in &models.models {
-            for &size in &m.entry.sizes {
+            // The listed sizes, and 256² where it is served scaled (the 512² render downscaled).
+            let scaled = matches!(m.entry.fits(256), SizeFit::Scaled { .. });
+            let sizes = scaled
+                .then_some(256)
+                .into_iter()
+                .chain(m.entry.sizes.iter().copied());
+            for size in sizes {
                 let req = RenderRequest {
                     style: &m.entry.style,
                     size,

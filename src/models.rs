@@ -152,7 +152,7 @@ impl ModelEntry {
         let Some(scaling) = &self.scaling else {
             return SizeFit::Refused(format!("{} serves only its listed sizes", self.id));
         };
-        if scaling.multiple_of == 0 || size % scaling.multiple_of != 0 {
+        if scaling.multiple_of == 0 || !size.is_multiple_of(scaling.multiple_of) {
             return SizeFit::Refused(format!(
                 "other sizes are served in steps of {}",
                 scaling.multiple_of

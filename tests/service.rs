@@ -62,10 +62,10 @@ impl Server {
             if let Some(status) = child.try_wait().unwrap() {
                 panic!("serve {extra:?} exited with {status}");
             }
-            if let Ok(r) = reqwest::get(format!("{base}/healthz")).await {
-                if r.status() == 200 {
-                    return Server { child, base };
-                }
+            if let Ok(r) = reqwest::get(format!("{base}/healthz")).await
+                && r.status() == 200
+            {
+                return Server { child, base };
             }
             tokio::time::sleep(Duration::from_millis(50)).await;
         }

@@ -127,10 +127,10 @@ pub fn plan(
                 .into(),
         );
     }
-    if ep == EpChoice::Openvino {
-        if let Err(why) = openvino {
-            return unusable(format!("--ep openvino: {why}"));
-        }
+    if ep == EpChoice::Openvino
+        && let Err(why) = openvino
+    {
+        return unusable(format!("--ep openvino: {why}"));
     }
     let mut out = Vec::new();
     if ep != EpChoice::Cpu && openvino.is_ok() {

@@ -41,12 +41,12 @@ fn candidates(
     let file = site_rel.file_name().map(PathBuf::from).unwrap_or_default();
     let venv = Path::new(VENV_SITE).join(site_rel);
     let mut c = Vec::new();
-    if let Ok(exe) = std::env::current_exe() {
-        if let Some(dir) = exe.parent() {
-            c.push(dir.join(&file));
-            c.push(dir.join("lib").join(&file));
-            c.extend(dir.ancestors().skip(1).take(4).map(|a| a.join(&venv)));
-        }
+    if let Ok(exe) = std::env::current_exe()
+        && let Some(dir) = exe.parent()
+    {
+        c.push(dir.join(&file));
+        c.push(dir.join("lib").join(&file));
+        c.extend(dir.ancestors().skip(1).take(4).map(|a| a.join(&venv)));
     }
     if let Ok(cwd) = std::env::current_dir() {
         c.push(cwd.join(&venv));

@@ -45,12 +45,12 @@ impl StructureId {
             return Err(bad());
         }
         let upper = s.to_ascii_uppercase();
-        if let Some(rest) = upper.strip_prefix("AF-") {
-            if let Some(acc) = rest.strip_suffix("-F1") {
-                if (6..=10).contains(&acc.len()) && alnum(acc) {
-                    return Ok(StructureId::AlphaFold(upper));
-                }
-            }
+        if let Some(rest) = upper.strip_prefix("AF-")
+            && let Some(acc) = rest.strip_suffix("-F1")
+            && (6..=10).contains(&acc.len())
+            && alnum(acc)
+        {
+            return Ok(StructureId::AlphaFold(upper));
         }
         Err(bad())
     }

@@ -723,7 +723,7 @@ fn src_float(enc: Map) -> Result<bool, P> {
 /// Little-endian values of `ty` (the format's byte order on every platform).
 fn byte_array(bytes: &[u8], ty: Type) -> Result<Array<'_>, P> {
     fn each<const N: usize, T>(bytes: &[u8], f: impl Fn([u8; N]) -> T) -> Result<Vec<T>, P> {
-        if bytes.len() % N != 0 {
+        if !bytes.len().is_multiple_of(N) {
             return Err(P::Invalid(format!(
                 "{} bytes are not a whole number of {N}-byte values",
                 bytes.len()
@@ -798,7 +798,7 @@ fn run_length(
     max_len: usize,
     budget: &mut Budget,
 ) -> Result<Array<'static>, Fail> {
-    if v.len() % 2 != 0 {
+    if !v.len().is_multiple_of(2) {
         return Err(P::Invalid(format!("{} values are not (value, count) pairs", v.len())).into());
     }
     if size > max_len {
@@ -1340,10 +1340,10 @@ mod tests {
         );
         // StringArray applies to raw bytes, not to decoded integers.
         let mut retyped = string_step("AB", &[0, 1, 2], &[0]);
-        if let Value::Map(m) = &mut retyped {
-            if let Value::Array(steps) = &mut m[1].1 {
-                steps.push(typed(3));
-            }
+        if let Value::Map(m) = &mut retyped
+            && let Value::Array(steps) = &mut m[1].1
+        {
+            steps.push(typed(3));
         }
         let (_, p) = decode_problem(&retyped, 1);
         assert!(p.to_string().contains("raw bytes"), "{p}");

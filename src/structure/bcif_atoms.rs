@@ -126,11 +126,11 @@ pub(super) fn build(cat: &mut Category) -> Result<(pdbtbx::PDB, usize), Structur
             }
             checked_comp = atom.comp.to_string();
         }
-        if let Some(ins) = &atom.ins_code {
-            if pdbtbx::Residue::new(0, Some(ins), None).is_none() {
-                let col = site.ins_code.as_ref().unwrap_or(&site.comp);
-                return Err(unusable(cat, col, row, "insertion code", ins));
-            }
+        if let Some(ins) = &atom.ins_code
+            && pdbtbx::Residue::new(0, Some(ins), None).is_none()
+        {
+            let col = site.ins_code.as_ref().unwrap_or(&site.comp);
+            return Err(unusable(cat, col, row, "insertion code", ins));
         }
         models[m].chains[c].add_atom(
             atom.atom,

@@ -99,11 +99,11 @@ fn patch_atom_record(
     if !is_charge && !rec[78..80].trim().is_empty() {
         rec.replace_range(78..80, "  ");
     }
-    if rec[76..78].trim().is_empty() {
-        if let Some(el) = infer_element(&rec[12..16], rec[17..21].trim()) {
-            rec.replace_range(76..78, &format!("{:>2}", el.as_str()));
-            *guessed += 1;
-        }
+    if rec[76..78].trim().is_empty()
+        && let Some(el) = infer_element(&rec[12..16], rec[17..21].trim())
+    {
+        rec.replace_range(76..78, &format!("{:>2}", el.as_str()));
+        *guessed += 1;
     }
     Ok(rec)
 }
