@@ -644,8 +644,14 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
         } else {
             String::new()
         };
+        let scaled = m.scaled_sizes(u32::MAX);
+        let scaled = if scaled.is_empty() {
+            String::new()
+        } else {
+            format!(" scaled {scaled:?}")
+        };
         println!(
-            "{:<24} style {:<14} {:<16} sizes {:?}  sketch {}  {size}{output}",
+            "{:<24} style {:<14} {:<16} sizes {:?}{scaled}  sketch {}  {size}{output}",
             m.id, m.style, m.display_name, m.sizes, m.sketch_version
         );
     }

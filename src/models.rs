@@ -145,6 +145,18 @@ impl ModelEntry {
             .unwrap_or(size)
     }
 
+    /// The sizes up to `max` served scaled (resized from a listed size), ascending.
+    pub fn scaled_sizes(&self, max: u32) -> Vec<u32> {
+        let Some(scaling) = &self.scaling else {
+            return Vec::new();
+        };
+        let step = scaling.multiple_of.max(1);
+        (step..=self.largest_size().min(max))
+            .step_by(step as usize)
+            .filter(|&n| matches!(self.fits(n), SizeFit::Scaled { .. }))
+            .collect()
+    }
+
     pub fn fits(&self, size: u32) -> SizeFit {
         if self.sizes.contains(&size) {
             return SizeFit::Listed;
@@ -751,6 +763,9 @@ mod tests {
         let down = entry(Some(scaling.clone()), &[(256, 0.90), (512, 0.89)]);
         assert_eq!(down.fits(256), SizeFit::Scaled { ssim: 0.90 });
         assert_eq!(down.inference_size(256), 512);
+        assert_eq!(e.scaled_sizes(4096), [1280, 1536, 1792, 2048]);
+        assert_eq!(e.scaled_sizes(1600), [1280, 1536]);
+        assert_eq!(down.scaled_sizes(4096), [256]);
         assert_eq!(e.largest_size(), 2048);
         assert_eq!(
             [512, 768, 1024, 2048].map(|n| e.inference_size(n)),
@@ -768,6 +783,7 @@ mod tests {
         let plain = entry(None, &measured);
         assert!(matches!(plain.fits(2048), SizeFit::Refused(_)));
         assert_eq!(plain.largest_size(), 1024);
+        assert!(plain.scaled_sizes(4096).is_empty());
     }
 
     #[test]

@@ -337,15 +337,9 @@ pub async fn styles(State(state): State<Shared>) -> Json<serde_json::Value> {
         };
         style.sizes.extend(&e.sizes);
         style.ssim_by_size.extend(e.measured_ssim());
-        if let Some(scaling) = &e.scaling {
-            let top = e.largest_size().min(state.config.max_size);
-            let step = scaling.multiple_of.max(1) as usize;
-            style.scaled_sizes.extend(
-                (step as u32..=top)
-                    .step_by(step)
-                    .filter(|&n| matches!(e.fits(n), crate::models::SizeFit::Scaled { .. })),
-            );
-        }
+        style
+            .scaled_sizes
+            .extend(e.scaled_sizes(state.config.max_size));
         style.models.push(info);
     }
     for s in &mut out {
