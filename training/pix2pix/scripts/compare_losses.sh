@@ -25,9 +25,9 @@ DEVICE="${DEVICE:-cpu}"
 OUT="${OUT:-$HOME/.cache/prot2prot/compare/${STYLE//,/+}-$SIZE-$STEPS}"
 VARIANTS="${VARIANTS:-l1 l1_ssim50 l1_gan}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
-# The styles one generator learns (train.py --style: one, a comma-separated list, or all).
-styles=$("$py" -c 'import sys; sys.path.insert(0, sys.argv[1]); from p2p.data import parse_styles; print(*parse_styles(sys.argv[2]))' "$top" "$STYLE")
-multi=$([ "$(wc -w <<<"$styles")" -gt 1 ] && echo 1 || echo "")
+# shellcheck source=styles.sh
+source "$here/styles.sh"
+read_styles "$STYLE"
 eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi; }
 
 # The variants: train.py loss options (the rest of the recipe is train_style.sh's).

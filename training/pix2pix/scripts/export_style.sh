@@ -26,8 +26,9 @@ DATA="${PROT2PROT_DATASET:-$HOME/.cache/prot2prot/dataset}"
 # The least SSIM vs the teacher at which a scaled size is served (models/manifest.json `scaling`).
 SCALE_MIN_SSIM="${SCALE_MIN_SSIM:-0.87}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
-styles=$("$py" -c 'import sys; sys.path.insert(0, sys.argv[1]); from p2p.data import parse_styles; print(*parse_styles(sys.argv[2]))' "$top" "$style")
-multi=$([ "$(wc -w <<<"$styles")" -gt 1 ] && echo 1 || echo "")
+# shellcheck source=styles.sh
+source "$here/styles.sh"
+read_styles "$style"
 template=$([ -n "$multi" ] && echo "{style}-512" || echo "$style-512")
 run_dir="$RUNS/$style-512"  # as train_style.sh names it
 
