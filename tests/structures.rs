@@ -349,6 +349,34 @@ END
 }
 
 #[test]
+fn an_ensemble_whose_models_differ_in_polymer_atoms_loads_model_by_model() {
+    // As in PDB 1ADZ: each model has as many atoms in all, but some are
+    // HETATM waters in one model and ATOM records in another.
+    let text = "\
+MODEL        1
+ATOM      1  N   ALA A   1       0.000   0.000   0.000  1.00  0.00           N
+ATOM      2  CA  ALA A   1       1.458   0.000   0.000  1.00  0.00           C
+HETATM    3  O   HOH A 101       5.000   0.000   0.000  1.00  0.00           O
+ENDMDL
+MODEL        2
+ATOM      1  N   ALA A   1       0.100   0.000   0.000  1.00  0.00           N
+ATOM      2  CA  ALA A   1       1.558   0.000   0.000  1.00  0.00           C
+ATOM      3  C   ALA A   1       2.009   1.420   0.000  1.00  0.00           C
+ENDMDL
+END
+";
+    let filters = Filters {
+        waters: true,
+        ..Filters::default()
+    };
+    let s = Structure::from_bytes(text.as_bytes(), "ens.pdb", &filters, &LoadLimits::default())
+        .unwrap();
+    assert_eq!(s.frames.len(), 2);
+    assert_eq!((s.frames[0].len(), s.frames[1].len()), (3, 3));
+    assert!((s.frames[1].positions[0].x - 0.1).abs() < 1e-6);
+}
+
+#[test]
 fn text_in_the_charge_columns_is_ignored() {
     // Some tools write segment or serial text into columns 79-80.
     let text = "\

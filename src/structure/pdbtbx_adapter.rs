@@ -44,7 +44,10 @@ pub(super) fn parse_with_pdbtbx(
                 .iter()
                 .find(|e| e.fails(pdbtbx::StrictnessLevel::Loose))
                 .or(errors.first());
-            if first.is_some_and(|e| e.short_description() == MODELS_DIFFER) {
+            if errors
+                .iter()
+                .any(|e| MODELS_DIFFER.contains(&e.short_description()))
+            {
                 match format {
                     Format::Pdb => return parse_models_separately(text, source),
                     // RCSB numbers atoms on across models, so every ensemble
@@ -73,9 +76,10 @@ pub(super) fn parse_with_pdbtbx(
     }
 }
 
-/// pdbtbx's refusal of a multi-model file whose models hold different atoms
-/// (NMR ensembles often do); such files load model by model instead.
-const MODELS_DIFFER: &str = "Atoms in Models not corresponding";
+/// pdbtbx's refusals of a multi-model file whose models hold different atoms,
+/// or a different number of them (NMR ensembles often do); such files load
+/// model by model instead.
+const MODELS_DIFFER: [&str; 2] = ["Atoms in Models not corresponding", "Invalid Model"];
 
 /// Parses each MODEL … ENDMDL block of PDB text on its own and collects the
 /// models into one structure: every frame keeps its own atoms.
