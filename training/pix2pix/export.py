@@ -304,6 +304,7 @@ def export(args) -> int:
                             "gan_loss": "vanilla" if cfg.get("lambda_gan", 1.0) > 0 else None,
                             "lambda_gan": cfg.get("lambda_gan", 1.0),
                             "lambda_ssim": cfg.get("lambda_ssim", 0.0),
+                            "lambda_grad": cfg.get("lambda_grad", 0.0),
                             "batch_size": cfg["batch_size"], "lr": cfg["lr"], "beta1": cfg["beta1"],
                             "lambda_l1": cfg["lambda_l1"], "epochs_const": cfg["epochs"],
                             "epochs_decay": cfg["epochs_decay"], "jitter": cfg["jitter"], "flips": False,

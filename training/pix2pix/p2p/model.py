@@ -20,8 +20,9 @@ from .networks import PatchDiscriminator, build_generator, init_weights
 
 
 def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, amp: dict,
-               lambda_l1: float, lambda_gan: float = 1.0, lambda_ssim: float = 0.0) -> dict[str, float]:
-    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1 [+ SSIM]).
+               lambda_l1: float, lambda_gan: float = 1.0, lambda_ssim: float = 0.0,
+               lambda_grad: float = 0.0) -> dict[str, float]:
+    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1 [+ SSIM] [+ gradient difference]).
 
     lambda_gan 0 trains G on L1 alone and never runs D: measured here (bf16,
     2 cores) 0.224 vs 0.268 s a step at 256², 0.62 vs 0.96 s at 512².
@@ -56,6 +57,10 @@ def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, 
         loss_g_ssim = (1 - sim) * lambda_ssim
         loss_g = loss_g + loss_g_ssim
         out["G_SSIM"] = loss_g_ssim.item()
+    if lambda_grad > 0:
+        loss_g_grad = gradient_difference(fake_b.float(), real_b) * lambda_grad
+        loss_g = loss_g + loss_g_grad
+        out["G_grad"] = loss_g_grad.item()
     if lambda_gan > 0:
         with torch.autocast(**amp):
             pred_fake = Dn(torch.cat([real_a, fake_b], 1)).float()
@@ -66,6 +71,14 @@ def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, 
     opt_G.step()
     out["G_L1"] = loss_g_l1.item()
     return out
+
+
+def gradient_difference(fake: torch.Tensor, real: torch.Tensor) -> torch.Tensor:
+    """L1 between neighbouring-pixel differences (Mathieu et al. 2016): pixel L1 lets a blurred
+    edge cost little where the edge's position is uncertain; this term charges the lost contrast."""
+    dx = F.l1_loss(fake[..., :, 1:] - fake[..., :, :-1], real[..., :, 1:] - real[..., :, :-1])
+    dy = F.l1_loss(fake[..., 1:, :] - fake[..., :-1, :], real[..., 1:, :] - real[..., :-1, :])
+    return dx + dy
 
 
 class Pix2Pix:
@@ -90,7 +103,9 @@ class Pix2Pix:
         self.sched_G = self.sched_D = None  # set_schedule
         self.amp = dict(device_type=device.type, dtype=torch.bfloat16, enabled=args.bf16)
         self.lambda_l1, self.lambda_gan = args.lambda_l1, args.lambda_gan
-        self.lambda_ssim = getattr(args, "lambda_ssim", 0.0)  # absent in checkpoints made before it existed
+        # absent in checkpoints made before they existed
+        self.lambda_ssim = getattr(args, "lambda_ssim", 0.0)
+        self.lambda_grad = getattr(args, "lambda_grad", 0.0)
 
     @property
     def n_params(self) -> int:
@@ -130,7 +145,8 @@ class Pix2Pix:
     def optimize(self, real_a: torch.Tensor, real_b: torch.Tensor) -> dict[str, float]:
         """One training step on a (sketch, teacher) batch, then one step of both LR schedules: the losses."""
         losses = train_step(self.G, self.D, self.opt_G, self.opt_D, real_a.to(self.device), real_b.to(self.device),
-                            self.amp, self.lambda_l1, self.lambda_gan, self.lambda_ssim)
+                            self.amp, self.lambda_l1, self.lambda_gan, self.lambda_ssim,
+                            self.lambda_grad)
         self.sched_G.step()
         self.sched_D.step()
         return losses

@@ -12,10 +12,10 @@ from .paths import DEFAULT_RUNS
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
 FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
-                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "epochs", "epochs_decay",
+                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
 # Their values in checkpoints written before the option existed.
-BEFORE_OPTION = {"lambda_ssim": 0.0}
+BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0}
 
 
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
@@ -51,6 +51,9 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
                    help="weight of the adversarial loss; 0 = L1 only, no discriminator (much cheaper steps)")
     g.add_argument("--lambda-ssim", type=float, default=0.0,
                    help="weight of 1 - SSIM (Gaussian 7x7 window, images in [0, 1]) added to the generator loss")
+    g.add_argument("--lambda-grad", type=float, default=0.0,
+                   help="weight of the gradient-difference loss: L1 between the horizontal and vertical pixel "
+                        "differences of the generated and teacher images (edges and fine detail)")
     g.add_argument("--epochs", type=int, default=1000, help="epochs at constant LR")
     g.add_argument("--epochs-decay", type=int, default=1000, help="epochs of linear LR decay to zero")
     g.add_argument("--steps", type=int, default=None,

@@ -7,7 +7,7 @@
 #
 #   training/pix2pix/scripts/compare_losses.sh                 # chalk, 256², 3000 steps, the first 300 train views
 #   STYLE=simple_surf SIZE=512 STEPS=1500 VIEWS=600 training/pix2pix/scripts/compare_losses.sh
-#   VARIANTS="l1 l1_ssim50" training/pix2pix/scripts/compare_losses.sh
+#   VARIANTS="l1 l1_ssim50 l1_ssim50_grad100 l1_ssim50_gan0.1" training/pix2pix/scripts/compare_losses.sh
 #   STYLE=all VARIANTS=l1_ssim50 training/pix2pix/scripts/compare_losses.sh   # one generator for all styles
 #
 # Results: $OUT/<variant>/eval/report.json and contact_sheet.png (a multi-style
@@ -31,13 +31,23 @@ read_styles "$STYLE"
 eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi; }
 
 # The variants: train.py loss options (the rest of the recipe is train_style.sh's).
+# A variant is terms joined by "_", each a loss and its weight: l1 (always on),
+# ssimN (1 - SSIM), gradN (gradient difference), ganN (PatchGAN; "gan" alone is
+# the paper's weight 1), e.g. l1_ssim50_grad100, l1_ssim50_gan0.1.
 args_of() {
-    case "$1" in
-        l1) echo "--lambda-gan 0" ;;                         # today's recipe
-        l1_ssim*) echo "--lambda-gan 0 --lambda-ssim ${1#l1_ssim}" ;;
-        l1_gan) echo "--lambda-gan 1" ;;                     # the paper's pix2pix (PatchGAN)
-        *) echo "error: unknown variant $1 (l1, l1_ssimN, l1_gan)" >&2; return 1 ;;
-    esac
+    local gan=0 term args=""
+    IFS=_ read -ra terms <<<"$1"
+    [ "${terms[0]}" = l1 ] || { echo "error: variant $1 must start with l1" >&2; return 1; }
+    for term in "${terms[@]:1}"; do
+        case "$term" in
+            ssim[0-9]*) args+=" --lambda-ssim ${term#ssim}" ;;
+            grad[0-9]*) args+=" --lambda-grad ${term#grad}" ;;
+            gan) gan=1 ;;
+            gan[0-9]*) gan="${term#gan}" ;;
+            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, gan, ganN)" >&2; return 1 ;;
+        esac
+    done
+    echo "--lambda-gan $gan$args"
 }
 
 mkdir -p "$OUT"
