@@ -54,10 +54,14 @@ PY
       ;;
     eval)
       for style in simple_surf chalk chalk_shadow; do
-          sheet="$eval_dir/$style-512-512/contact_sheet.png"
-          [ -f "$sheet" ] || { echo "error: $sheet missing (make export STYLE=$style)" >&2; exit 1; }
-          .venv/bin/python -c 'import sys; from PIL import Image; Image.open(sys.argv[1]).convert("RGB").save(sys.argv[2], quality=85, optimize=True)' \
-              "$sheet" "docs/images/eval-$style-512.jpg"
+          for sheet in contact_sheet worst_views; do
+              src="$eval_dir/$style-512-512/$sheet.png"
+              [ -f "$src" ] || { echo "error: $src missing (make export STYLE=$style)" >&2; exit 1; }
+              dst="docs/images/eval-$style-512.jpg"
+              [ "$sheet" = worst_views ] && dst="docs/images/worst-$style-512.jpg"
+              .venv/bin/python -c 'import sys; from PIL import Image; Image.open(sys.argv[1]).convert("RGB").save(sys.argv[2], quality=85, optimize=True)' \
+                  "$src" "$dst"
+          done
       done
       ;;
     *) echo "error: unknown part $part (styles, colors, transparent, eval)" >&2; exit 2 ;;

@@ -12,9 +12,10 @@ overall, by camera distance (close < 100 Å <= mid < 250 Å <= far) and for
 nucleic-acid views. Also times inference at 256/512/1024 (median of
 --timing-runs runs after one warm-up).
 
-Writes <out-dir>/report.json and <out-dir>/contact_sheet.png
-(sketch | teacher | model | |model - teacher| x2, one row per chosen view:
-the closest, the farthest, a nucleic acid if present, the median distance).
+Writes <out-dir>/report.json, <out-dir>/contact_sheet.png (sketch | teacher |
+model | |model - teacher| x2, one row per chosen view: the closest, the
+farthest, a nucleic acid if present, the median distance) and
+<out-dir>/worst_views.png (the same columns for the 10 lowest-SSIM views).
 --write-quality stores the summary in the manifest entry's `quality`.
 """
 
@@ -292,8 +293,11 @@ def main(argv=None) -> int:
     if sizes:
         quality["onnxruntime_python_s"] = timings(sess, output, sizes, args.timing_runs)
         quality["timing_machine"] = {"cpus": os.cpu_count(), "intra_op_threads": args.threads or "all"}
-    worst = sorted(rows, key=lambda r: r["ssim"])[:10]
-    quality["worst_views"] = [{k: r[k] for k in ("view", "structure", "dist", "ssim")} for r in worst]
+    worst = sorted(range(len(rows)), key=lambda i: (rows[i]["ssim"], rows[i]["view"]))[:10]
+    quality["worst_views"] = [{k: rows[i][k] for k in ("view", "structure", "dist", "ssim")} for i in worst]
+    # The failures, not a sample: where the next round should look.
+    contact_sheet(out_dir / "worst_views.png", [(f"worst {k + 1} ({rows[i]['structure']})", i)
+                                                 for k, i in enumerate(worst)], rows, images, args.sheet_tile * 3 // 4)
     report = {"model": model_id, "file": str(model_path), "quality": quality, "views": rows + extra_rows,
               "contact_sheet_rows": [{"why": w, "view": sheet_rows[i]["view"], "split": sheet_rows[i]["split"]}
                                      for w, i in picks]}
@@ -306,7 +310,7 @@ def main(argv=None) -> int:
         print("  sharpness ratio {}, checkerboard ratio {}, blotch views {}; colour error at atom centres: {}".format(
             quality.get("sharpness_ratio"), quality.get("checkerboard_ratio"), quality.get("blotch_views"),
             ", ".join(f"{g} {e['mean']} (n={e['atoms']})" for g, e in quality.get("element_colour_error", {}).items())))
-    print(f"wrote {out_dir / 'report.json'} and {out_dir / 'contact_sheet.png'}")
+    print(f"wrote {out_dir / 'report.json'}, {out_dir / 'contact_sheet.png'} and {out_dir / 'worst_views.png'}")
 
     if args.write_quality:
         # One model may serve several sizes: results are kept per evaluated size.
