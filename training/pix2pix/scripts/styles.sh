@@ -1,4 +1,4 @@
-# Sourced by compare_losses.sh and export_style.sh (after they set $py and $top):
+# Sourced by compare_losses.sh, export_style.sh and train_style.sh (after they set $py and $top):
 # `read_styles STYLE` sets `styles` to the styles one generator learns (train.py
 # --style: one, a comma-separated list, or all; canonical order, space-separated)
 # and `multi` to 1 when there are several (one file, an output per style), else "".

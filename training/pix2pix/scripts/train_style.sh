@@ -18,7 +18,8 @@
 # Defaults: L1 + 50 x (1 - SSIM) (LAMBDA_SSIM; it beat L1 alone and L1 + PatchGAN at
 # equal steps, README.md "Loss comparison"), no GAN (--lambda-gan 0), bf16 autocast,
 # batch 1. The shipped round-2 models were L1 only: reproduce_shipped.sh sets LAMBDA_SSIM=0.
-# STYLE "all" trains one generator for the three styles (an output per style).
+# STYLE "all" trains one generator for the three styles (an output per style),
+# with 3x the steps (18000 + 4500).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 top="$(cd "$here/.." && pwd)"  # training/pix2pix
@@ -27,14 +28,20 @@ style="${1:?usage: train_style.sh STYLE [train.py options for both stages]}"
 shift
 extra=("$@")  # e.g. --data-dir DIR --lambda-gan 1
 RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
-STEPS_256="${STEPS_256:-6000}"
-STEPS_512="${STEPS_512:-1500}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
 INIT_RUNS="${INIT_RUNS:-}"
 STAGES="${STAGES:-256 512}"
 LAMBDA_SSIM="${LAMBDA_SSIM:-50}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
+# shellcheck source=styles.sh
+source "$here/styles.sh"
+read_styles "$style"
+# Steps per style learnt: a shared generator gets the steps of one run per style
+# (README.md "One generator for all styles": twice as many already beat them).
+n_styles=$(wc -w <<<"$styles")
+STEPS_256="${STEPS_256:-$((6000 * n_styles))}"
+STEPS_512="${STEPS_512:-$((1500 * n_styles))}"
 
 stage() {
     local size="$1" steps="$2"; shift 2
