@@ -16,7 +16,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 style="${1:?usage: reproduce_shipped.sh STYLE (simple_surf, chalk or chalk_shadow)}"
 ROOT="${ROOT:-$HOME/.cache/prot2prot/repro}"
-export LAMBDA_SSIM=0  # the shipped models were trained on L1 alone
+export LAMBDA_SSIM=0 LAMBDA_GAN_512=0  # the shipped models were trained on L1 alone
 case "$style" in
     simple_surf) steps2=1800 ;;
     chalk|chalk_shadow) steps2=1500 ;;

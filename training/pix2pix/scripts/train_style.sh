@@ -16,8 +16,9 @@
 # STAGES="512" runs only that stage (default "256 512").
 #
 # Defaults: L1 + 50 x (1 - SSIM) (LAMBDA_SSIM; it beat L1 alone and L1 + PatchGAN at
-# equal steps, README.md "Loss comparison"), no GAN (--lambda-gan 0), bf16 autocast,
-# batch 1. The shipped round-2 models were L1 only: reproduce_shipped.sh sets LAMBDA_SSIM=0.
+# equal steps, README.md "Loss comparison"), no GAN at 256² and a weak one (LAMBDA_GAN_512 0.1) at 512²
+# (sharper at equal SSIM, README.md "Loss comparison"), bf16 autocast,
+# batch 1. The shipped round-2 models were L1 only: reproduce_shipped.sh sets LAMBDA_SSIM=0 LAMBDA_GAN_512=0.
 # STYLE "all" trains one generator for the three styles (an output per style),
 # with 3x the steps (18000 + 4500).
 set -euo pipefail
@@ -33,6 +34,7 @@ DEVICE="${DEVICE:-cpu}"
 INIT_RUNS="${INIT_RUNS:-}"
 STAGES="${STAGES:-256 512}"
 LAMBDA_SSIM="${LAMBDA_SSIM:-50}"
+LAMBDA_GAN_512="${LAMBDA_GAN_512:-0.1}"  # a weak PatchGAN in the last stage only (0 = none)
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 # shellcheck source=styles.sh
 source "$here/styles.sh"
@@ -54,7 +56,9 @@ stage() {
     local start=("$@")
     if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume); fi
     echo "== $style $size²: $steps steps -> $dir"
-    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan 0 --lambda-ssim "$LAMBDA_SSIM" --device "$DEVICE" \
+    local gan=0
+    [ "$size" = 512 ] && gan="$LAMBDA_GAN_512"
+    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan "$gan" --lambda-ssim "$LAMBDA_SSIM" --device "$DEVICE" \
         --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
 }
 
