@@ -559,7 +559,7 @@ fn verify(a: ModelArgs) -> Result<(), Failure> {
     let env = prot2prot::generator::environment(a.session.ort_lib.as_deref())
         .map_err(|e| Failure::Model(e.to_string()))?;
     // Entries naming one file share its CPU session here too.
-    let mut cpu_sessions = Sessions::new(env, a.session.intra_threads);
+    let mut cpu_sessions = Sessions::new(env, a.session.intra_threads, 1);
     let mut failed = 0;
     for m in &registry.models {
         println!(

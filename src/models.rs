@@ -306,16 +306,23 @@ pub fn file_key(path: &Path) -> PathBuf {
 pub struct Sessions {
     env: &'static ort::environment::Environment,
     intra_threads: usize,
+    copies: usize,
     // Few files and backends: a list, keyed by the canonical path.
     hashes: Vec<(PathBuf, Result<String, String>)>,
     sessions: Vec<(PathBuf, Backend, Result<SharedSession, ModelError>)>,
 }
 
 impl Sessions {
-    pub fn new(env: &'static ort::environment::Environment, intra_threads: usize) -> Sessions {
+    /// `copies`: sessions per file and backend ([`SharedSession::load`]).
+    pub fn new(
+        env: &'static ort::environment::Environment,
+        intra_threads: usize,
+        copies: usize,
+    ) -> Sessions {
         Sessions {
             env,
             intra_threads,
+            copies,
             hashes: Vec::new(),
             sessions: Vec::new(),
         }
@@ -349,7 +356,8 @@ impl Sessions {
         {
             Some(i) => i,
             None => {
-                let r = SharedSession::load(self.env, path, backend, self.intra_threads);
+                let r =
+                    SharedSession::load(self.env, path, backend, self.intra_threads, self.copies);
                 self.sessions.push((key, backend, r));
                 self.sessions.len() - 1
             }
@@ -414,7 +422,7 @@ impl Registry {
         if opts.ep != generator::EpChoice::Cpu {
             registry.plugin_error = plugin.err();
         }
-        let mut sessions = Sessions::new(env, opts.intra_threads);
+        let mut sessions = Sessions::new(env, opts.intra_threads, opts.sessions_per_file);
         let files: Vec<PathBuf> = manifest
             .models
             .iter()
@@ -437,8 +445,9 @@ impl Registry {
     /// One inference per session and served size: the first run at a shape
     /// compiles kernels for it (OpenVINO especially), so the service does
     /// this before it accepts requests. Models sharing a session warm up
-    /// together, in one run computing all of their outputs. Returns
-    /// (models, comma-separated; size; seconds), one row per run.
+    /// together, in one run computing all of their outputs; each session of
+    /// a file's pool runs. Returns (models, comma-separated; size; seconds),
+    /// one row per run.
     pub fn warm_up(&self) -> Result<Vec<(String, u32, f64)>, ModelError> {
         let mut out = Vec::new();
         for group in self.by_session() {
@@ -465,10 +474,12 @@ impl Registry {
                 let ids: Vec<&str> = users.iter().map(|m| m.entry.id.as_str()).collect();
                 // A black sketch (no atoms): the background pixels of a real one.
                 let x = Array4::<f32>::from_elem((1, 3, size as usize, size as usize), -1.0);
-                let t = std::time::Instant::now();
                 let g = &users[0].generator;
-                g.session().run(g.input(), x.view(), &outputs)?;
-                out.push((ids.join(","), size, t.elapsed().as_secs_f64()));
+                for copy in 0..g.session().copies() {
+                    let t = std::time::Instant::now();
+                    g.session().run_on(copy, g.input(), x.view(), &outputs)?;
+                    out.push((ids.join(","), size, t.elapsed().as_secs_f64()));
+                }
             }
         }
         Ok(out)

@@ -260,6 +260,49 @@ fn warm_up_runs_once_per_session_and_size() {
 }
 
 #[test]
+fn a_pool_of_sessions_serves_one_file_to_several_workers_at_once() {
+    let dir = common::test_models_multi();
+    let opts = SessionOptions {
+        sessions_per_file: 2,
+        ..SessionOptions::default().cpu_f32()
+    };
+    let registry = Registry::load(&dir, &opts).unwrap();
+    assert!(registry.ready(), "{:?}", registry.refused);
+    assert_eq!(registry.by_session().len(), 1, "one pool for one file");
+    assert_eq!(registry.models[0].generator.session().copies(), 2);
+    // Every session of the pool warms up: twice the runs of one session.
+    assert_eq!(registry.warm_up().unwrap().len(), 6);
+    // Each style from its own thread at once: all three run (no deadlock,
+    // a free session or a wait), each giving its golden output exactly.
+    let img = image::open(dir.join("test-multi.golden-in.png"))
+        .unwrap()
+        .to_rgb8();
+    let input = generator::to_tensor(&img);
+    std::thread::scope(|scope| {
+        let runs: Vec<_> = registry
+            .models
+            .iter()
+            .map(|m| {
+                let input = input.view();
+                scope.spawn(move || {
+                    let mut out = m.generator.run(input).unwrap();
+                    for _ in 0..2 {
+                        out = m.generator.run(input).unwrap();
+                    }
+                    out
+                })
+            })
+            .collect();
+        for (m, run) in registry.models.iter().zip(runs) {
+            let ours = run.join().unwrap();
+            let golden: Array4<f32> =
+                ndarray_npy::read_npy(dir.join(&m.entry.golden.output)).unwrap();
+            assert_eq!(compare(&ours, &golden).0, 0, "{}", m.entry.id);
+        }
+    });
+}
+
+#[test]
 fn an_output_the_graph_lacks_is_refused_and_the_file_still_serves_the_others() {
     let dir = tempfile::tempdir().unwrap();
     common::copy_dir(&common::test_models_multi(), dir.path());

@@ -7,7 +7,8 @@ pub mod backend;
 pub mod runtime;
 
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError, TryLockError};
 
 use image::RgbImage;
 use ndarray::{Array4, ArrayView4};
@@ -40,6 +41,10 @@ pub struct SessionOptions {
     /// Path to the OpenVINO EP plugin (libonnxruntime_providers_openvino_plugin.so; default: the project's .venv).
     #[arg(long, env = "PROT2PROT_OPENVINO_LIB")]
     pub openvino_lib: Option<PathBuf>,
+    /// Sessions per model file and backend: how many inferences of one file
+    /// may run at once (0 counts as 1). The service sets its render workers.
+    #[arg(skip)]
+    pub sessions_per_file: usize,
 }
 
 impl SessionOptions {
@@ -56,69 +61,76 @@ impl SessionOptions {
 const OPENVINO_EP: &str = "OpenVINOExecutionProvider";
 const CPU_EP: &str = "CPUExecutionProvider";
 
-/// One ONNX Runtime session, created once per model file and backend and
-/// shared by the [`Generator`]s that read its outputs (one per style when a
-/// file holds several). `Session::run` needs exclusive access, so callers
-/// take turns, across styles too; each run already uses all intra-op threads.
+/// The ONNX Runtime sessions of one model file and backend, shared by the
+/// [`Generator`]s that read its outputs (one per style when a file holds
+/// several). `Session::run` needs exclusive access, so a file has a small
+/// pool, one session per render worker: styles of one file no longer queue
+/// for one session on a host with several workers. Each run already uses
+/// its worker's intra-op threads.
 #[derive(Clone)]
 pub struct SharedSession {
-    session: Arc<Mutex<Session>>,
+    pool: Arc<Pool>,
     path: PathBuf,
     inputs: Vec<String>,
     outputs: Vec<String>,
     pub backend: Backend,
 }
 
+struct Pool {
+    slots: Vec<Mutex<Session>>,
+    next: AtomicUsize,
+}
+
+impl Pool {
+    /// A free session if there is one, else a wait on the next in turn.
+    fn any(&self) -> MutexGuard<'_, Session> {
+        for slot in &self.slots {
+            match slot.try_lock() {
+                Ok(g) => return g,
+                Err(TryLockError::Poisoned(p)) => return p.into_inner(),
+                Err(TryLockError::WouldBlock) => {}
+            }
+        }
+        let i = self.next.fetch_add(1, Ordering::Relaxed) % self.slots.len();
+        self.slot(i)
+    }
+
+    fn slot(&self, i: usize) -> MutexGuard<'_, Session> {
+        self.slots[i].lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
 impl SharedSession {
+    /// `copies` sessions of the model at `path` (at least one).
     pub fn load(
         env: &Environment,
         path: &Path,
         backend: Backend,
         intra_threads: usize,
+        copies: usize,
     ) -> Result<SharedSession, ModelError> {
-        let map = |e: ort::Error<_>| ModelError::Runtime(e.to_string());
-        let mut builder = Session::builder(env)?
-            .with_optimization_level(GraphOptimizationLevel::All)
-            .map_err(map)?;
-        if intra_threads > 0 {
-            builder = builder.with_intra_threads(intra_threads).map_err(map)?;
-        }
-        // Always name the EP's device: once the OpenVINO plugin is
-        // registered, a session that names none may be placed on it.
-        let (ep_name, options) = match backend.ep {
-            backend::Ep::Openvino => (
-                OPENVINO_EP,
-                vec![(
-                    format!("{OPENVINO_EP}.load_config"),
-                    backend::openvino_load_config(backend.precision, intra_threads),
-                )],
-            ),
-            backend::Ep::Cpu => (CPU_EP, Vec::new()),
-        };
-        let devices: Vec<_> = env
-            .devices()
-            .filter(|d| {
-                d.ep().is_ok_and(|n| n == ep_name)
-                    && d.hardware_device().ty() == ort::memory::DeviceType::CPU
-            })
-            .collect();
-        if devices.is_empty() {
-            return Err(ModelError::Backend(format!(
-                "ONNX Runtime offers no CPU device for {ep_name}"
-            )));
-        }
-        builder = builder.with_devices(devices, Some(&options)).map_err(map)?;
-        let session = builder
-            .commit_from_file(path)
-            .map_err(|e| ModelError::Runtime(format!("{}: {e}", path.display())))?;
+        let slots = (0..copies.max(1))
+            .map(|_| build_session(env, path, backend, intra_threads).map(Mutex::new))
+            .collect::<Result<Vec<_>, _>>()?;
         let names = |o: &[ort::value::Outlet]| o.iter().map(|o| o.name().to_string()).collect();
+        let first = slots[0].lock().unwrap_or_else(PoisonError::into_inner);
+        let (inputs, outputs) = (names(first.inputs()), names(first.outputs()));
+        drop(first);
         Ok(SharedSession {
-            inputs: names(session.inputs()),
-            outputs: names(session.outputs()),
-            session: Arc::new(Mutex::new(session)),
+            inputs,
+            outputs,
+            pool: Arc::new(Pool {
+                slots,
+                next: AtomicUsize::new(0),
+            }),
             path: path.to_path_buf(),
             backend,
         })
+    }
+
+    /// How many sessions the pool holds (inferences of this file at once).
+    pub fn copies(&self) -> usize {
+        self.pool.slots.len()
     }
 
     /// The graph's output names.
@@ -126,9 +138,9 @@ impl SharedSession {
         &self.outputs
     }
 
-    /// Whether `other` is this very session (not merely the same file).
+    /// Whether `other` is this very pool (not merely the same file).
     pub fn same_as(&self, other: &SharedSession) -> bool {
-        Arc::ptr_eq(&self.session, &other.session)
+        Arc::ptr_eq(&self.pool, &other.pool)
     }
 
     /// A generator reading `output`, fed through `input`; both must be in the graph.
@@ -151,39 +163,100 @@ impl SharedSession {
     }
 
     /// Runs the network on an NCHW float tensor fed to `input`, returning
-    /// only `outputs`, in that order. ONNX Runtime 1.31 still runs every
-    /// node (measured: asking one output of three costs the same, even with
-    /// heavy per-output heads); selecting spares the others' buffers.
+    /// only `outputs`, in that order, on whichever session is free. ONNX
+    /// Runtime 1.31 still runs every node (measured: asking one output of
+    /// three costs the same, even with heavy per-output heads); selecting
+    /// spares the others' buffers.
     pub fn run(
         &self,
         input: &str,
         x: ArrayView4<f32>,
         outputs: &[&str],
     ) -> Result<Vec<Array4<f32>>, ModelError> {
-        let selector = outputs
-            .iter()
-            .fold(OutputSelector::no_default(), |s, &name| s.with(name));
-        let options = RunOptions::new()?.with_outputs(selector);
-        let tensor = TensorRef::from_array_view(x)?;
-        let mut session = self
-            .session
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let values = session.run_with_options(ort::inputs![input => tensor], &options)?;
-        outputs
-            .iter()
-            .map(|&name| {
-                let value = values.get(name).ok_or_else(|| {
-                    ModelError::Runtime(format!("the run returned no output {name:?}"))
-                })?;
-                let view = value.try_extract_array::<f32>()?;
-                let out = view
-                    .into_dimensionality::<ndarray::Ix4>()
-                    .map_err(|e| ModelError::Runtime(format!("output {name:?} is not 4-D: {e}")))?;
-                Ok(out.to_owned())
-            })
-            .collect()
+        run_session(&mut self.pool.any(), input, x, outputs)
     }
+
+    /// [`SharedSession::run`] on session `copy` of the pool (warm-up runs
+    /// every one).
+    pub fn run_on(
+        &self,
+        copy: usize,
+        input: &str,
+        x: ArrayView4<f32>,
+        outputs: &[&str],
+    ) -> Result<Vec<Array4<f32>>, ModelError> {
+        run_session(&mut self.pool.slot(copy), input, x, outputs)
+    }
+}
+
+fn build_session(
+    env: &Environment,
+    path: &Path,
+    backend: Backend,
+    intra_threads: usize,
+) -> Result<Session, ModelError> {
+    let map = |e: ort::Error<_>| ModelError::Runtime(e.to_string());
+    let mut builder = Session::builder(env)?
+        .with_optimization_level(GraphOptimizationLevel::All)
+        .map_err(map)?;
+    if intra_threads > 0 {
+        builder = builder.with_intra_threads(intra_threads).map_err(map)?;
+    }
+    // Always name the EP's device: once the OpenVINO plugin is
+    // registered, a session that names none may be placed on it.
+    let (ep_name, options) = match backend.ep {
+        backend::Ep::Openvino => (
+            OPENVINO_EP,
+            vec![(
+                format!("{OPENVINO_EP}.load_config"),
+                backend::openvino_load_config(backend.precision, intra_threads),
+            )],
+        ),
+        backend::Ep::Cpu => (CPU_EP, Vec::new()),
+    };
+    let devices: Vec<_> = env
+        .devices()
+        .filter(|d| {
+            d.ep().is_ok_and(|n| n == ep_name)
+                && d.hardware_device().ty() == ort::memory::DeviceType::CPU
+        })
+        .collect();
+    if devices.is_empty() {
+        return Err(ModelError::Backend(format!(
+            "ONNX Runtime offers no CPU device for {ep_name}"
+        )));
+    }
+    builder = builder.with_devices(devices, Some(&options)).map_err(map)?;
+    builder
+        .commit_from_file(path)
+        .map_err(|e| ModelError::Runtime(format!("{}: {e}", path.display())))
+}
+
+fn run_session(
+    session: &mut Session,
+    input: &str,
+    x: ArrayView4<f32>,
+    outputs: &[&str],
+) -> Result<Vec<Array4<f32>>, ModelError> {
+    let selector = outputs
+        .iter()
+        .fold(OutputSelector::no_default(), |s, &name| s.with(name));
+    let options = RunOptions::new()?.with_outputs(selector);
+    let tensor = TensorRef::from_array_view(x)?;
+    let values = session.run_with_options(ort::inputs![input => tensor], &options)?;
+    outputs
+        .iter()
+        .map(|&name| {
+            let value = values.get(name).ok_or_else(|| {
+                ModelError::Runtime(format!("the run returned no output {name:?}"))
+            })?;
+            let view = value.try_extract_array::<f32>()?;
+            let out = view
+                .into_dimensionality::<ndarray::Ix4>()
+                .map_err(|e| ModelError::Runtime(format!("output {name:?} is not 4-D: {e}")))?;
+            Ok(out.to_owned())
+        })
+        .collect()
 }
 
 /// One output of a [`SharedSession`]: what a model entry serves.

@@ -25,13 +25,17 @@ pub fn run(config: Config) -> Result<(), StartError> {
     // A service without usable models still starts (and says so on
     // /readyz) so that operators can see why; a forced EP or precision that
     // cannot be had is a start-up error.
+    // A session per worker and model file: renders of one file (every style
+    // of a shared generator) run side by side.
     let session = crate::generator::SessionOptions {
         intra_threads: config.threads(),
+        sessions_per_file: config.workers(),
         ..config.model.session.clone()
     };
     tracing::info!(
         workers = config.workers(),
         threads = session.intra_threads,
+        sessions_per_file = session.sessions_per_file,
         "render workers"
     );
     let registry = match Registry::load(&config.model.models, &session) {
