@@ -321,14 +321,11 @@ fn damaged_files_never_panic() {
 }
 
 #[test]
-fn an_ensemble_whose_models_differ_in_atoms_loads_model_by_model() {
-    // NMR ensembles (e.g. PDB 1AS5) can list other atoms in each model;
-    // every frame keeps its own.
-    let text = "\
-MODEL        1
-ATOM      1  N   ALA A   1       0.000   0.000   0.000  1.00  0.00           N
-ATOM      2  CA  ALA A   1       1.458   0.000   0.000  1.00  0.00           C
-ENDMDL
+fn ensembles_whose_models_differ_in_atoms_load_model_by_model() {
+    // NMR ensembles can list other atoms in each model (e.g. PDB 1AS5), or
+    // as many in all but some as HETATM waters in one model and ATOM
+    // records in another (PDB 1ADZ); every frame keeps its own.
+    let model_2 = "\
 MODEL        2
 ATOM      1  N   ALA A   1       0.100   0.000   0.000  1.00  0.00           N
 ATOM      2  CA  ALA A   1       1.558   0.000   0.000  1.00  0.00           C
@@ -336,44 +333,25 @@ ATOM      3  C   ALA A   1       2.009   1.420   0.000  1.00  0.00           C
 ENDMDL
 END
 ";
-    let s = Structure::from_bytes(
-        text.as_bytes(),
-        "ens.pdb",
-        &Filters::default(),
-        &LoadLimits::default(),
-    )
-    .unwrap();
-    assert_eq!(s.frames.len(), 2);
-    assert_eq!((s.frames[0].len(), s.frames[1].len()), (2, 3));
-    assert!((s.frames[1].positions[0].x - 0.1).abs() < 1e-6);
-}
-
-#[test]
-fn an_ensemble_whose_models_differ_in_polymer_atoms_loads_model_by_model() {
-    // As in PDB 1ADZ: each model has as many atoms in all, but some are
-    // HETATM waters in one model and ATOM records in another.
-    let text = "\
-MODEL        1
+    let water = "HETATM    3  O   HOH A 101       5.000   0.000   0.000  1.00  0.00           O\n";
+    for (extra, frame_0) in [("", 2), (water, 3)] {
+        let text = format!(
+            "MODEL        1
 ATOM      1  N   ALA A   1       0.000   0.000   0.000  1.00  0.00           N
 ATOM      2  CA  ALA A   1       1.458   0.000   0.000  1.00  0.00           C
-HETATM    3  O   HOH A 101       5.000   0.000   0.000  1.00  0.00           O
-ENDMDL
-MODEL        2
-ATOM      1  N   ALA A   1       0.100   0.000   0.000  1.00  0.00           N
-ATOM      2  CA  ALA A   1       1.558   0.000   0.000  1.00  0.00           C
-ATOM      3  C   ALA A   1       2.009   1.420   0.000  1.00  0.00           C
-ENDMDL
-END
-";
-    let filters = Filters {
-        waters: true,
-        ..Filters::default()
-    };
-    let s = Structure::from_bytes(text.as_bytes(), "ens.pdb", &filters, &LoadLimits::default())
-        .unwrap();
-    assert_eq!(s.frames.len(), 2);
-    assert_eq!((s.frames[0].len(), s.frames[1].len()), (3, 3));
-    assert!((s.frames[1].positions[0].x - 0.1).abs() < 1e-6);
+{extra}ENDMDL
+{model_2}"
+        );
+        let filters = Filters {
+            waters: true,
+            ..Filters::default()
+        };
+        let s = Structure::from_bytes(text.as_bytes(), "ens.pdb", &filters, &LoadLimits::default())
+            .unwrap_or_else(|e| panic!("{e} in\n{text}"));
+        assert_eq!(s.frames.len(), 2);
+        assert_eq!((s.frames[0].len(), s.frames[1].len()), (frame_0, 3));
+        assert!((s.frames[1].positions[0].x - 0.1).abs() < 1e-6);
+    }
 }
 
 #[test]
