@@ -56,6 +56,10 @@ PY
       for style in simple_surf chalk chalk_shadow; do
           for sheet in contact_sheet worst_views; do
               src="$eval_dir/$style-512-512/$sheet.png"
+              if [ ! -f "$src" ] && [ "$sheet" = worst_views ]; then
+                  echo "warning: $src missing (evaluated before evaluate.py drew it): skipped" >&2
+                  continue
+              fi
               [ -f "$src" ] || { echo "error: $src missing (make export STYLE=$style)" >&2; exit 1; }
               dst="docs/images/eval-$style-512.jpg"
               [ "$sheet" = worst_views ] && dst="docs/images/worst-$style-512.jpg"

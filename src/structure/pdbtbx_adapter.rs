@@ -44,10 +44,12 @@ pub(super) fn parse_with_pdbtbx(
                 .iter()
                 .find(|e| e.fails(pdbtbx::StrictnessLevel::Loose))
                 .or(errors.first());
-            if errors
-                .iter()
-                .any(|e| MODELS_DIFFER.contains(&e.short_description()))
-            {
+            // Only a refusal of the models themselves: any other fatal error
+            // is reported as it is, with its line in the whole file.
+            if errors.iter().any(|e| {
+                e.fails(pdbtbx::StrictnessLevel::Loose)
+                    && MODELS_DIFFER.contains(&e.short_description())
+            }) {
                 match format {
                     Format::Pdb => return parse_models_separately(text, source),
                     // RCSB numbers atoms on across models, so every ensemble
