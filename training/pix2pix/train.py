@@ -46,6 +46,7 @@ def main(argv=None) -> int:
         run.start(model, data)             # resume or warm start, LR schedule, config.json, start records
         stop = StopSignal()                # SIGINT/SIGTERM: stop after the current step
         step = run.start_step
+        last_ckpt = time.monotonic()
         while step < run.end_step and stop.signum is None:
             t0, c0 = time.perf_counter(), time.process_time()
             losses = model.optimize(*data.batch(step))  # one D and one G update, then the LR schedules
@@ -53,8 +54,13 @@ def main(argv=None) -> int:
             run.log_step(step, losses, t0, c0)          # means every --log-every steps; stops on NaN/inf
             if step % args.val_every == 0:
                 run.validate(step)
-            if step % args.ckpt_every == 0 and step != run.end_step:
+            # Every --ckpt-every steps, and after --ckpt-minutes of wall time (a killed run loses
+            # little however slow its steps); checkpoints do not change the run (data, RNG per step).
+            due = step % args.ckpt_every == 0 or (
+                args.ckpt_minutes > 0 and time.monotonic() - last_ckpt >= 60 * args.ckpt_minutes)
+            if due and step != run.end_step:
                 run.checkpoint(step)
+                last_ckpt = time.monotonic()
         if stop.signum is not None:
             return run.interrupted(step, stop.signum)   # checkpoint saved; 128 + signal
         run.finish(step)                                # last validation, final checkpoint

@@ -71,6 +71,8 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--bf16", action="store_true", help="bfloat16 autocast (CPU or CUDA)")
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = torch default)")
     g.add_argument("--ckpt-every", type=int, default=500)
+    g.add_argument("--ckpt-minutes", type=float, default=10.0,
+                   help="also checkpoint after this many minutes of wall time since the last one (0 = off)")
     g.add_argument("--keep", type=int, default=3, help="checkpoints to keep (older ones are deleted)")
     g.add_argument("--log-every", type=int, default=10)
     g.add_argument("--val-every", type=int, default=1000)

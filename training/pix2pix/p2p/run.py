@@ -6,7 +6,7 @@ Run directory (--run-dir):
     config.json           arguments of the first start
     train.log, log.jsonl  human log and machine log (losses, LR, step times, validation)
     init_from.json        the warm start (--init-from), if any
-    checkpoints/ckpt-NNNNNNNN.pt   every --ckpt-every steps, at the end, and on SIGINT/SIGTERM
+    checkpoints/ckpt-NNNNNNNN.pt   every --ckpt-every steps or --ckpt-minutes, at the end, and on SIGINT/SIGTERM
     previews/step-NNNNNNNN.png     sketch | teacher | generator on a held-out view
 """
 
