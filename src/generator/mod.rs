@@ -109,18 +109,15 @@ impl SharedSession {
         intra_threads: usize,
         copies: usize,
     ) -> Result<SharedSession, ModelError> {
-        let slots = (0..copies.max(1))
-            .map(|_| build_session(env, path, backend, intra_threads).map(Mutex::new))
+        let sessions = (0..copies.max(1))
+            .map(|_| build_session(env, path, backend, intra_threads))
             .collect::<Result<Vec<_>, _>>()?;
         let names = |o: &[ort::value::Outlet]| o.iter().map(|o| o.name().to_string()).collect();
-        let first = slots[0].lock().unwrap_or_else(PoisonError::into_inner);
-        let (inputs, outputs) = (names(first.inputs()), names(first.outputs()));
-        drop(first);
         Ok(SharedSession {
-            inputs,
-            outputs,
+            inputs: names(sessions[0].inputs()),
+            outputs: names(sessions[0].outputs()),
             pool: Arc::new(Pool {
-                slots,
+                slots: sessions.into_iter().map(Mutex::new).collect(),
                 next: AtomicUsize::new(0),
             }),
             path: path.to_path_buf(),

@@ -81,12 +81,12 @@ def main(argv=None) -> int:
         print(f"\n{style} (test views at 512²: before {n(b, '512')}, after {n(a, '512')})\n")
         print("| goal | size | target | before | after |")
         print("|---|---:|---:|---:|---:|")
-        met = 0
-        for label, size, path, test, target in goals(style):
+        met, rows = 0, goals(style)
+        for label, size, path, test, target in rows:
             vb, va = value(b.get(size), path), value(a.get(size), path)
             met += va is not None and test(va)
             print(f"| {label} | {size}² | {target} | {cell(vb, test)} | {cell(va, test)} |")
-        print(f"\n{met} of {len(goals(style))} goals met after (✓ marks a met goal).")
+        print(f"\n{met} of {len(rows)} goals met after (✓ marks a met goal).")
     return 0
 
 
