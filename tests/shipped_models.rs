@@ -100,3 +100,30 @@ fn renders_have_a_white_background_and_a_darker_molecule() {
         }
     }
 }
+
+/// Every model or golden file in `models/` is named by a manifest entry: files a new
+/// round replaced (e.g. per-style files after a shared generator) must not ride along
+/// in git history, the container image and `verify`'s view of what ships.
+#[test]
+fn every_file_in_models_is_named_by_the_manifest() {
+    let dir = common::root().join("models");
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+    let mut named = std::collections::BTreeSet::new();
+    for m in manifest["models"].as_array().expect("manifest has models") {
+        for v in [&m["file"], &m["golden"]["input"], &m["golden"]["output"]] {
+            named.insert(v.as_str().expect("names are strings").to_owned());
+        }
+    }
+    let mut stray = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name != "manifest.json" && !named.contains(&name) {
+            stray.push(name);
+        }
+    }
+    assert!(
+        stray.is_empty(),
+        "models/ holds files no manifest entry names: {stray:?}"
+    );
+}

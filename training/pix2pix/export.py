@@ -356,7 +356,22 @@ def export(args) -> int:
     tmp.replace(args.manifest)
     print(f"wrote {onnx_path} ({onnx_path.stat().st_size / 1e6:.1f} MB, {weights}, sha256 {digest[:16]}…), "
           f"{gin_path.name}, {', '.join(p.name for p in gout_paths.values())}")
+    stale = unreferenced(args.manifest.parent, manifest)
+    if stale:
+        # e.g. the per-style files a shared generator replaces: they would ride along in git and the image.
+        print(f"note: no manifest entry uses {', '.join(stale)} any more; remove them (git rm)")
     return 0
+
+
+def unreferenced(models_dir: Path, manifest: dict) -> list[str]:
+    """Model and golden files in models_dir that no entry of manifest names."""
+    used = set()
+    for m in manifest.get("models", []):
+        used.add(m.get("file"))
+        used.update((m.get("golden") or {}).get(k) for k in ("input", "output"))
+    return sorted(p.name for p in models_dir.iterdir()
+                  if p.is_file() and p.name.endswith((".onnx", ".golden-in.png", ".golden-out.npy"))
+                  and p.name not in used)
 
 
 if __name__ == "__main__":
