@@ -58,6 +58,8 @@ class AlignedData:
     def __init__(self, args):
         self.styles = tuple(args.styles)
         views = D.list_views(args.data_dir, args.split, args.source_size, self.styles)
+        if args.views is not None:
+            views = D.select_views(views, args.views)
         if args.max_views is not None:
             if args.max_views < 1:
                 raise D.DataError(f"--max-views must be at least 1, got {args.max_views}")
@@ -80,7 +82,7 @@ class AlignedData:
         self.info = {"n_train": self.n, "n_val": len(vviews), "split": args.split, "val_split": args.val_split,
                      "source_size": args.source_size, "size": args.size, "sketch_version": D.sketch_version(views),
                      "sketch_resize": args.sketch_resize if args.size != args.source_size else "none",
-                     "data_dir": str(args.data_dir), "view_ids": f"{views[0].id}-{views[-1].id}"}
+                     "data_dir": str(args.data_dir), "view_ids": D.id_ranges([v.id for v in views])}
 
     def _load(self, views, split, args, load) -> tuple[np.ndarray, list[np.ndarray]]:
         targets = []

@@ -103,6 +103,43 @@ def list_views(data_dir: Path, split: str, source_size: int, style: str | tuple[
     return views
 
 
+def parse_ids(spec: str) -> list[int]:
+    """View ids from '0-618,620-1089' (ids or inclusive ranges, comma-separated; zero-padded ids as well)."""
+    ids = []
+    for part in spec.split(","):
+        lo, _, hi = part.strip().partition("-")
+        try:
+            a, b = int(lo), int(hi or lo)
+        except ValueError:
+            raise DataError(f"--views: {part.strip()!r} is not an id or a range like 620-1089") from None
+        if b < a:
+            raise DataError(f"--views: range {part.strip()!r} ends before it starts")
+        ids.extend(range(a, b + 1))
+    return ids
+
+
+def id_ranges(ids: list[str]) -> str:
+    """'000000-000618,000620-001089' for those view ids (the inverse of parse_ids, keeping the padding)."""
+    runs: list[list[str]] = []
+    for i in ids:
+        if runs and int(i) == int(runs[-1][-1]) + 1:
+            runs[-1][-1] = i
+        else:
+            runs.append([i, i])
+    return ",".join(a if a == b else f"{a}-{b}" for a, b in runs)
+
+
+def select_views(views: list, spec: str) -> list:
+    """The views of --views, in id order; a DataError naming the ids that are not finished views."""
+    by_id = {int(v.id): v for v in views}
+    wanted = sorted(set(parse_ids(spec)))
+    missing = [i for i in wanted if i not in by_id]
+    if missing:
+        raise DataError(f"--views: {len(missing)} listed views are not finished in the split "
+                          f"(first: {missing[:5]}); render them with make dataset")
+    return [by_id[i] for i in wanted]
+
+
 def sketch_version(views: list[View]) -> str:
     return views[0].meta["sketch_version"]
 

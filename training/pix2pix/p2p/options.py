@@ -31,6 +31,10 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--max-views", type=int, default=None,
                    help="train on the first N views only (view ids are prefix-stable: reproduces a run made "
                         "while the split was growing)")
+    g.add_argument("--views", type=str, default=None, metavar="IDS",
+                   help="train on exactly these view ids, comma-separated ids or ranges (e.g. "
+                        "'0-618,620-1089'; a run records its own in the checkpoints' data.view_ids): reproduces "
+                        "a run whose split had a gap (a view finished later than the ones after it)")
     g.add_argument("--val-split", default="test", help="held-out split for validation L1 (skipped if absent)")
     g.add_argument("--cache-dir", type=Path, default=D.DEFAULT_CACHE_DIR)
     g.add_argument("--sketch-resize", choices=("native", "downscale"), default="native",
