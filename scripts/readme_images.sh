@@ -2,17 +2,17 @@
 # Regenerate the README's images (docs/images/) from the shipped models:
 # 5IY4 in each style through the CLI (the same pipeline the service runs),
 # coloured by selection, with a transparent background composited on a dark
-# and a checkered background, and the evaluation contact sheets written by
-# evaluate.py (make export).
+# and a checkered background, the two animations, and the evaluation contact
+# sheets and worst views written by evaluate.py (make export).
 #
-#   scripts/readme_images.sh [styles] [colors] [transparent] [eval]   (default: all)
+#   scripts/readme_images.sh [styles] [colors] [transparent] [animations] [eval]   (default: all)
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
 bin=target/release/prot2prot
 eval_dir="${PROT2PROT_EVAL:-$HOME/.cache/prot2prot/eval}"
 pdb=../shared/structures/examples/5iy4.pdb
-parts="${*:-styles colors transparent eval}"
+parts="${*:-styles colors transparent animations eval}"
 [ -x "$bin" ] || { echo "error: $bin missing (make build)" >&2; exit 1; }
 mkdir -p docs/images
 render() { "$bin" render "$pdb" --models models --size 512 --viewport '{"fit":true}' "$@" >/dev/null; }
@@ -52,6 +52,13 @@ for style in ("chalk", "chalk_shadow"):
 PY
       rm -r "$tmp"
       ;;
+    animations)
+      "$bin" animate "$pdb" --models models --kind turntable --frames 24 --style chalk --size 256 \
+          --viewport '{"fit": true, "euler": {"x": -20}}' --out docs/images/5iy4-turntable.gif >/dev/null
+      "$bin" animate ../shared/structures/frames/2juy_nmr_24models.pdb --models models --kind turntable \
+          --frames 48 --style simple_surf --size 512 --viewport '{"fit": true}' \
+          --out docs/images/2juy-nmr-turntable.mp4 >/dev/null
+      ;;
     eval)
       for style in simple_surf chalk chalk_shadow; do
           for sheet in contact_sheet worst_views; do
@@ -68,7 +75,7 @@ PY
           done
       done
       ;;
-    *) echo "error: unknown part $part (styles, colors, transparent, eval)" >&2; exit 2 ;;
+    *) echo "error: unknown part $part (styles, colors, transparent, animations, eval)" >&2; exit 2 ;;
   esac
 done
 ls -l docs/images
