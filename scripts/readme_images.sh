@@ -70,8 +70,11 @@ PY
               [ -f "$src" ] || { echo "error: $src missing (make export STYLE=$style)" >&2; exit 1; }
               dst="docs/images/eval-$style-512.jpg"
               [ "$sheet" = worst_views ] && dst="docs/images/worst-$style-512.jpg"
-              .venv/bin/python -c 'import sys; from PIL import Image; Image.open(sys.argv[1]).convert("RGB").save(sys.argv[2], quality=85, optimize=True)' \
-                  "$src" "$dst"
+              # The 10-row worst-views sheet at 2/3 scale: ~0.25 MB of git history per style and round.
+              .venv/bin/python -c 'import sys; from PIL import Image
+im = Image.open(sys.argv[1]).convert("RGB"); k = float(sys.argv[3])
+im.resize((round(im.width * k), round(im.height * k)), Image.LANCZOS).save(sys.argv[2], quality=85, optimize=True)' \
+                  "$src" "$dst" "$([ "$sheet" = worst_views ] && echo 0.6667 || echo 1)"
           done
       done
       ;;
