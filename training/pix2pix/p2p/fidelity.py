@@ -8,6 +8,11 @@
   the scene JSON's projected discs);
 - blotches: the largest connected region brighter than the teacher by more
   than BLOTCH_LEVELS grey levels, as a fraction of the image;
+- phantoms: the largest connected region at least PHANTOM_MARGIN_PX from
+  every atom where the model is darker than the teacher by more than
+  PHANTOM_LEVELS, as a fraction of the image: shadows or smudges drawn in
+  the wrong place (round 3's shared chalk_shadow output drew one at a fixed
+  place near the top right), which SSIM barely sees;
 - checkerboard ratio: spectral power at the half and quarter sampling
   frequencies (where up-sampling artefacts sit), model over teacher.
 """
@@ -19,6 +24,9 @@ from scipy import ndimage
 
 BLOTCH_LEVELS = 60
 BLOTCH_FRACTION = 0.005
+PHANTOM_LEVELS = 25
+PHANTOM_MARGIN_PX = 12
+PHANTOM_FRACTION = 0.003  # a view counts as one with a phantom above this
 METALS = {"LI", "NA", "K", "MG", "CA", "MN", "FE", "CO", "NI", "CU", "ZN", "CD", "HG", "SR", "BA", "MO", "W", "PT", "AU"}
 ELEMENT_GROUPS = ("C", "N", "O", "S", "P", "H", "metal")
 
@@ -44,6 +52,16 @@ def largest_blotch(model: np.ndarray, teacher: np.ndarray) -> float:
     if n == 0:
         return 0.0
     return float(np.bincount(labels.ravel())[1:].max() / bright.size)
+
+
+def largest_phantom(model: np.ndarray, teacher: np.ndarray, sketch: np.ndarray) -> float:
+    """Fraction of the image in the largest region away from the atoms that is darker than the teacher."""
+    away = ~ndimage.binary_dilation(sketch.max(-1) > 0, iterations=PHANTOM_MARGIN_PX)
+    dark = (luma(teacher) - luma(model) > PHANTOM_LEVELS) & away
+    labels, n = ndimage.label(dark)
+    if n == 0:
+        return 0.0
+    return float(np.bincount(labels.ravel())[1:].max() / dark.size)
 
 
 def _band_power(img: np.ndarray) -> float:
