@@ -50,6 +50,7 @@ fn rust_and_python_onnxruntime_agree_bit_for_bit() {
 
     let (theirs, out_png) = python_reference(
         &models.join(&model.entry.file),
+        &model.entry.output,
         &in_npy,
         &sketch_png,
         "cpu",
@@ -71,9 +72,11 @@ fn rust_and_python_onnxruntime_agree_bit_for_bit() {
 }
 
 /// Runs tests/reference/ort_reference.py on `in_npy` with Python onnxruntime
-/// (`ep`: cpu | openvino-bf16); returns its output tensor and PNG path.
+/// (`ep`: cpu | openvino-bf16), reading the graph output `output` (an entry's
+/// own: a shared file has one per style); returns its output tensor and PNG path.
 fn python_reference(
     model: &std::path::Path,
+    output: &str,
     in_npy: &std::path::Path,
     sketch_png: &std::path::Path,
     ep: &str,
@@ -86,7 +89,7 @@ fn python_reference(
     let script = common::root().join("tests/reference/ort_reference.py");
     let out = Command::new(common::python())
         .arg(&script)
-        .args(["--ep", ep, "--model"])
+        .args(["--ep", ep, "--output-name", output, "--model"])
         .arg(model)
         .arg("--input")
         .arg(in_npy)
@@ -151,8 +154,16 @@ fn the_openvino_bf16_path_matches_python_and_stays_near_f32() {
     assert_eq!(model.generator.backend, Backend::OPENVINO_BF16);
     let ours = model.generator.run(input.view()).unwrap();
     let file = models.join(&model.entry.file);
-    let (same_path, _) = python_reference(&file, &in_npy, &sketch_png, "openvino-bf16", dir.path());
-    let (f32_ref, _) = python_reference(&file, &in_npy, &sketch_png, "cpu", dir.path());
+    let output = &model.entry.output;
+    let (same_path, _) = python_reference(
+        &file,
+        output,
+        &in_npy,
+        &sketch_png,
+        "openvino-bf16",
+        dir.path(),
+    );
+    let (f32_ref, _) = python_reference(&file, output, &in_npy, &sketch_png, "cpu", dir.path());
     let (differing, max, mean) = compare(&ours, &same_path);
     eprintln!(
         "reference openvino-bf16 vs Python on the same plugin: {differing} of {} values differ, max |Δ| = {max:e}",
