@@ -6,7 +6,7 @@
 mod common;
 
 use prot2prot::generator::SessionOptions;
-use prot2prot::models::Registry;
+use prot2prot::models::{Manifest, Registry};
 use prot2prot::pipeline::{self, RenderRequest};
 use prot2prot::structure::{Filters, LoadLimits, Structure};
 use prot2prot::viewport::Viewport;
@@ -107,18 +107,17 @@ fn renders_have_a_white_background_and_a_darker_molecule() {
 #[test]
 fn every_file_in_models_is_named_by_the_manifest() {
     let dir = common::root().join("models");
-    let manifest: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
-    let mut named = std::collections::BTreeSet::new();
-    for m in manifest["models"].as_array().expect("manifest has models") {
-        for v in [&m["file"], &m["golden"]["input"], &m["golden"]["output"]] {
-            named.insert(v.as_str().expect("names are strings").to_owned());
-        }
-    }
+    let manifest = Manifest::read(&dir).expect("models/manifest.json reads");
+    let named: std::collections::BTreeSet<&str> = manifest
+        .models
+        .iter()
+        .flat_map(|m| [&m.file, &m.golden.input, &m.golden.output])
+        .map(String::as_str)
+        .collect();
     let mut stray = Vec::new();
     for entry in std::fs::read_dir(&dir).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
-        if name != "manifest.json" && !named.contains(&name) {
+        if name != "manifest.json" && !named.contains(name.as_str()) {
             stray.push(name);
         }
     }

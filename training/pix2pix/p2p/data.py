@@ -136,7 +136,7 @@ def select_views(views: list, spec: str) -> list:
     missing = [i for i in wanted if i not in by_id]
     if missing:
         raise DataError(f"--views: {len(missing)} listed views are not finished in the split "
-                          f"(first: {missing[:5]}); render them with make dataset")
+                        f"(first: {missing[:5]}); render them with make dataset")
     return [by_id[i] for i in wanted]
 
 
