@@ -8,13 +8,15 @@ reports the median latency; then the throughput at a given concurrency.
 By default it starts the service itself once per --configs entry (the
 release binary, the bundled models), so the execution providers, precisions
 and worker x thread splits are measured in one run, side by side, with the
-ratio to the first entry:
+ratio to the first entry; the services run at once and take turns, request
+by request, so that a slow spell of a shared machine falls on all alike:
 
     scripts/bench_service.py --style chalk \\
         --configs cpu-f32,openvino-bf16,openvino-bf16:w2:t1
 
-A config is EP-PRECISION[:wWORKERS][:tTHREADS] (workers: renders at once;
-threads: intra-op threads per inference; 0 = the service's default).
+A config is EP-PRECISION[:wWORKERS][:tTHREADS][:mMODELS] (workers: renders
+at once; threads: intra-op threads per inference, 0 = the service's default;
+models: a models folder other than the bundled one, to compare two exports).
 --url measures one service that is already running instead.
 """
 import argparse
@@ -49,16 +51,30 @@ def render(url: str, text: str, style: str, size: int) -> float:
     return time.perf_counter() - t
 
 
-def measure(url: str, a, text: str) -> dict:
-    render(url, text, a.style, 256)  # first request: connection, caches
-    out = {}
+def measure(urls: dict[str, str], a, text: str) -> dict[str, dict]:
+    """Medians per service; the services take turns request by request, so a slow
+    spell of a shared machine falls on every one of them alike."""
+    for url in urls.values():
+        render(url, text, a.style, 256)  # first request: connection, caches
+    out = {n: {} for n in urls}
     for size in a.sizes:
-        times = [render(url, text, a.style, size) for _ in range(a.repeats)]
-        out[f"latency {size}² (ms)"] = statistics.median(times) * 1e3
-    t = time.perf_counter()
-    with cf.ThreadPoolExecutor(a.concurrency) as pool:
-        list(pool.map(lambda _: render(url, text, a.style, a.throughput_size), range(a.requests)))
-    out[f"throughput c={a.concurrency} {a.throughput_size}² (renders/s)"] = a.requests / (time.perf_counter() - t)
+        times = {n: [] for n in urls}
+        for _ in range(a.repeats):
+            for n, url in urls.items():
+                times[n].append(render(url, text, a.style, size))
+        for n in urls:
+            out[n][f"latency {size}² (ms)"] = statistics.median(times[n]) * 1e3
+    # Throughput: half the requests in the given order of services, half in reverse.
+    half = max(a.requests // 2, 1)
+    spent = dict.fromkeys(urls, 0.0)
+    for order in (list(urls), list(reversed(urls))):
+        for n in order:
+            t = time.perf_counter()
+            with cf.ThreadPoolExecutor(a.concurrency) as pool:
+                list(pool.map(lambda _: render(urls[n], text, a.style, a.throughput_size), range(half)))
+            spent[n] += time.perf_counter() - t
+    for n in urls:
+        out[n][f"throughput c={a.concurrency} {a.throughput_size}² (renders/s)"] = 2 * half / spent[n]
     return out
 
 
@@ -73,7 +89,7 @@ def start(config: str) -> tuple[subprocess.Popen, str]:
     ep, precision = parts[0].split("-")
     args = [str(BIN), "serve", "--ep", ep, "--precision", precision]
     for p in parts[1:]:
-        flag = {"w": "--render-workers", "t": "--threads"}[p[0]]
+        flag = {"w": "--render-workers", "t": "--threads", "m": "--models"}[p[0]]
         args += [flag, p[1:]]
     port = free_port()
     url = f"http://127.0.0.1:{port}"
@@ -110,20 +126,22 @@ def main() -> None:
     a = ap.parse_args()
     a.sizes = [int(s) for s in a.sizes.split(",")]
     text = EXAMPLE.read_text()
-    results = {}
     if a.url:
-        results[a.url] = measure(a.url, a, text)
+        results = measure({a.url: a.url}, a, text)
     else:
         if not BIN.is_file():
             raise SystemExit(f"{BIN} missing: run `make build`")
-        for config in a.configs.split(","):
-            proc, url = start(config)
-            try:
-                results[config] = measure(url, a, text)
-            finally:
+        configs = list(dict.fromkeys(a.configs.split(",")))
+        procs, urls = [], {}
+        try:
+            for config in configs:  # all running at once, measured in turns
+                proc, urls[config] = start(config)
+                procs.append(proc)
+            results = measure(urls, a, text)
+        finally:
+            for proc in procs:
                 proc.terminate()
                 proc.wait(timeout=30)
-            print(f"measured {config}", file=sys.stderr)
     names = list(results)
     rows = list(results[names[0]])
     width = max(len(r) for r in rows)
