@@ -48,13 +48,14 @@ run: build
 
 # The plumbing test models (never product models): fixed-seed U-Net-like
 # ONNX graphs, golden input sketched by the CLI, golden outputs from Python;
-# $(TEST_MODEL)-multi holds one file with an output per style.
+# $(TEST_MODEL)-multi holds one file with an output per style, $(TEST_MODEL)-split
+# the same as a graph per style sharing one external weights file.
 test-model: build
 	mkdir -p $(TEST_MODEL)
 	$(BIN) sketch $(EXAMPLE) --size 128 --viewport '{"fit": true, "euler": {"x": 20, "y": -30}}' \
 		--out $(TEST_MODEL)/golden-source.png
 	$(VPY) tests/reference/build_test_model.py --out $(TEST_MODEL) --golden-input $(TEST_MODEL)/golden-source.png \
-		--multi-out $(TEST_MODEL)-multi
+		--multi-out $(TEST_MODEL)-multi --split-out $(TEST_MODEL)-split
 
 # The paired training set (sketch + three teacher renders per view, 512²)
 # under ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
@@ -108,6 +109,7 @@ test: setup lint test-model
 	cargo test --locked --release
 	$(BIN) verify --models $(TEST_MODEL)
 	$(BIN) verify --models $(TEST_MODEL)-multi
+	$(BIN) verify --models $(TEST_MODEL)-split
 	$(BIN) verify --models models
 	$(MAKE) test-web
 	$(MAKE) test-bad-inputs

@@ -232,7 +232,8 @@ paths:
                               sizes: {type: array, items: {type: integer}}
                               backend: {$ref: '#/components/schemas/Backend'}
                               sketch_version: {type: string}
-                              sha256: {type: string}
+                              sha256: {type: string, description: 'Of the ONNX graph file.'}
+                              weights_sha256: {type: string, description: 'Of the file holding its weights, where the graph keeps them outside (one weights file shared by the graphs of a multi-style generator).'}
                               scaling:
                                 type: object
                                 description: 'Present on the model that serves sizes above its own.'

@@ -612,33 +612,44 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
     if manifest.models.is_empty() {
         println!("no models in {}", a.models.display());
     }
-    // A file holding several styles (one graph output each) is listed, and
-    // its bytes counted, once: with its first entry.
-    let keys: Vec<PathBuf> = manifest
+    // A file several entries use (a graph with an output per style, or the
+    // weights the graphs of one generator share) is listed, and its bytes
+    // counted, once: with its first entry.
+    let keys: Vec<Vec<PathBuf>> = manifest
         .models
         .iter()
-        .map(|m| models::file_key(&a.models.join(&m.file)))
+        .map(|m| {
+            m.files()
+                .iter()
+                .map(|(f, _)| models::file_key(&a.models.join(f)))
+                .collect()
+        })
         .collect();
     let mut files: Vec<(&PathBuf, &str)> = Vec::new();
-    let (mut bytes, mut missing) = (0u64, 0usize);
+    let (mut bytes, mut missing, mut mentions) = (0u64, 0usize, 0usize);
     for (m, key) in manifest.models.iter().zip(&keys) {
-        let shared = keys.iter().filter(|k| *k == key).count() > 1;
-        let size = match files.iter().find(|(k, _)| *k == key) {
-            Some((_, first)) => format!("shares {} with {first}", m.file),
-            None => {
-                files.push((key, &m.id));
-                match std::fs::metadata(key) {
-                    Ok(md) => {
-                        bytes += md.len();
-                        format!("{:.1} MB", md.len() as f64 / 1e6)
-                    }
-                    Err(_) => {
-                        missing += 1;
-                        "missing".into()
+        let shared = keys.iter().filter(|k| k[0] == key[0]).count() > 1;
+        let mut sizes = Vec::new();
+        for (k, (name, _)) in key.iter().zip(m.files()) {
+            mentions += 1;
+            sizes.push(match files.iter().find(|(f, _)| *f == k) {
+                Some((_, first)) => format!("shares {name} with {first}"),
+                None => {
+                    files.push((k, &m.id));
+                    match std::fs::metadata(k) {
+                        Ok(md) => {
+                            bytes += md.len();
+                            format!("{:.1} MB", md.len() as f64 / 1e6)
+                        }
+                        Err(_) => {
+                            missing += 1;
+                            format!("{name} missing")
+                        }
                     }
                 }
-            }
-        };
+            });
+        }
+        let size = sizes.join(" + ");
         let output = if shared {
             format!(" (output {})", m.output)
         } else {
@@ -655,7 +666,7 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
             m.id, m.style, m.display_name, m.sizes, m.sketch_version
         );
     }
-    if files.len() < manifest.models.len() {
+    if files.len() < mentions {
         println!(
             "{} models in {} file(s), {:.1} MB{}",
             manifest.models.len(),

@@ -58,6 +58,9 @@ pub struct ModelEntry {
     /// ONNX file, relative to the manifest.
     pub file: String,
     pub sha256: String,
+    /// Where the graph keeps its weights when not inside it (absent: inside).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external_data: Option<ExternalData>,
     pub input: String,
     pub output: String,
     pub sketch_version: String,
@@ -71,6 +74,18 @@ pub struct ModelEntry {
     /// Sizes served beyond `sizes` (absent: only `sizes`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scaling: Option<Scaling>,
+}
+
+/// Tensors a graph keeps in a separate file (ONNX external data). The
+/// graphs of a multi-style generator, one per style so that a render runs
+/// only its style's head, all name one such file: the shared trunk's weights
+/// are stored once.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalData {
+    /// Relative to the manifest, as the graph's tensors name it.
+    pub file: String,
+    pub sha256: String,
 }
 
 /// Sizes other than the listed ones: the model runs at a listed size (the
@@ -105,6 +120,26 @@ pub enum SizeFit {
 }
 
 impl ModelEntry {
+    /// The files the model is made of, each with its sha256 as the manifest
+    /// records it: the graph, then its external data if any.
+    pub fn files(&self) -> Vec<(&str, &str)> {
+        let mut out = vec![(self.file.as_str(), self.sha256.as_str())];
+        if let Some(x) = &self.external_data {
+            out.push((x.file.as_str(), x.sha256.as_str()));
+        }
+        out
+    }
+
+    /// What identifies the model's numbers in cache keys and ETags: the
+    /// graph's sha256, joined by its external data's (new weights under an
+    /// unchanged graph are a new model).
+    pub fn identity(&self) -> String {
+        match &self.external_data {
+            None => self.sha256.clone(),
+            Some(x) => format!("{}+{}", self.sha256, x.sha256),
+        }
+    }
+
     /// `(size, SSIM)` measured for this model, by size.
     pub fn measured_ssim(&self) -> Vec<(u32, f64)> {
         let mut out: Vec<(u32, f64)> = self
@@ -593,16 +628,20 @@ fn load_one(
         id: entry.id.clone(),
         message,
     };
-    let actual = sessions
-        .sha256(&path)
-        .map_err(|e| invalid(format!("{}: {e}", path.display())))?;
-    if !actual.eq_ignore_ascii_case(&entry.sha256) {
-        return Err(ModelError::Checksum {
-            id: entry.id.clone(),
-            path: path.display().to_string(),
-            expected: entry.sha256.clone(),
-            actual,
-        });
+    // Every file of it, before ONNX Runtime reads any.
+    for (file, expected) in entry.files() {
+        let file = dir.join(file);
+        let actual = sessions
+            .sha256(&file)
+            .map_err(|e| invalid(format!("{}: {e}", file.display())))?;
+        if !actual.eq_ignore_ascii_case(expected) {
+            return Err(ModelError::Checksum {
+                id: entry.id.clone(),
+                path: file.display().to_string(),
+                expected: expected.to_string(),
+                actual,
+            });
+        }
     }
     let sketch_mode = SketchMode::from_version(&entry.sketch_version).ok_or_else(|| {
         ModelError::SketchVersion {

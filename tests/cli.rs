@@ -241,6 +241,18 @@ fn models_lists_the_manifest() {
         s.contains("(output render_c)") && s.contains("3 models in 1 file(s), 0.0 MB"),
         "{s}"
     );
+    // A graph per style sharing one weights file: each graph listed, the weights once.
+    let split = common::test_models_split();
+    let o = run(&["models", "--models", split.to_str().unwrap()]);
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        s.matches("MB + shares test-split.weights with test-split-a")
+            .count(),
+        2,
+        "{s}"
+    );
+    assert!(s.contains("3 models in 4 file(s)"), "{s}");
 }
 
 #[test]

@@ -10,6 +10,7 @@ mod common;
 use std::process::Command;
 
 use ndarray::Array4;
+use prot2prot::error::ModelError;
 use prot2prot::generator::{self, Backend, EpChoice, PrecisionChoice, SessionOptions};
 use prot2prot::models::Registry;
 use prot2prot::pipeline;
@@ -243,6 +244,65 @@ fn entries_naming_one_file_share_one_session_and_each_serve_their_output() {
             }
         }
     }
+}
+
+#[test]
+fn split_graphs_share_one_weights_file_and_each_serve_their_style() {
+    // A graph per style (one session each), the multi file's numbers exactly.
+    let dir = common::test_models_split();
+    let multi = common::test_models_multi();
+    let img = image::open(dir.join("test-split.golden-in.png"))
+        .unwrap()
+        .to_rgb8();
+    let input = generator::to_tensor(&img);
+    for opts in [
+        SessionOptions::default(),
+        SessionOptions::default().cpu_f32(),
+    ] {
+        let registry = Registry::load(&dir, &opts).unwrap();
+        assert!(registry.ready(), "{:?}", registry.refused);
+        assert_eq!(registry.models.len(), 3);
+        assert_eq!(registry.by_session().len(), 3, "a session per graph");
+        for (k, m) in registry.models.iter().enumerate() {
+            assert!(m.reference.passed, "{}", m.reference.summary());
+            let x = m.entry.external_data.as_ref().expect("external data named");
+            assert_eq!(x.file, "test-split.weights");
+            if m.generator.backend == Backend::CPU_F32 {
+                let ours = m.generator.run(input.view()).unwrap();
+                let theirs: Array4<f32> = ndarray_npy::read_npy(
+                    multi.join(format!("test-multi-{}.golden-out.npy", ["a", "b", "c"][k])),
+                )
+                .unwrap();
+                assert_eq!(compare(&ours, &theirs).0, 0, "{}", m.entry.id);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_changed_or_missing_weights_file_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&common::test_models_split(), dir.path());
+    let weights = dir.path().join("test-split.weights");
+    let mut bytes = std::fs::read(&weights).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 1;
+    std::fs::write(&weights, &bytes).unwrap();
+    let registry = Registry::load(dir.path(), &SessionOptions::default().cpu_f32()).unwrap();
+    assert!(registry.models.is_empty());
+    assert_eq!(registry.refused.len(), 3);
+    for r in &registry.refused {
+        let e = r.error.to_string();
+        assert!(
+            matches!(r.error, ModelError::Checksum { .. }) && e.contains("test-split.weights"),
+            "{e}"
+        );
+    }
+    std::fs::remove_file(&weights).unwrap();
+    let registry = Registry::load(dir.path(), &SessionOptions::default().cpu_f32()).unwrap();
+    assert_eq!(registry.refused.len(), 3);
+    let e = registry.refused[0].error.to_string();
+    assert!(e.contains("test-split.weights"), "{e}");
 }
 
 #[test]

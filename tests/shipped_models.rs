@@ -111,8 +111,10 @@ fn every_file_in_models_is_named_by_the_manifest() {
     let named: std::collections::BTreeSet<&str> = manifest
         .models
         .iter()
-        .flat_map(|m| [&m.file, &m.golden.input, &m.golden.output])
-        .map(String::as_str)
+        .flat_map(|m| {
+            let files = m.files().into_iter().map(|(f, _)| f);
+            files.chain([m.golden.input.as_str(), m.golden.output.as_str()])
+        })
         .collect();
     let mut stray = Vec::new();
     for entry in std::fs::read_dir(&dir).unwrap() {

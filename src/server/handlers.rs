@@ -301,6 +301,9 @@ struct ModelInfo {
     backend: crate::generator::Backend,
     sketch_version: String,
     sha256: String,
+    /// The external data file's, for a graph whose weights are outside it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    weights_sha256: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     scaling: Option<crate::models::Scaling>,
     quality: serde_json::Value,
@@ -317,6 +320,7 @@ pub async fn styles(State(state): State<Shared>) -> Json<serde_json::Value> {
             backend: m.generator.backend,
             sketch_version: e.sketch_version.clone(),
             sha256: e.sha256.clone(),
+            weights_sha256: e.external_data.as_ref().map(|x| x.sha256.clone()),
             scaling: e.scaling.clone(),
             quality: e.quality.clone(),
         };

@@ -104,7 +104,7 @@ pub async fn execute(
     let (model_id, model_sha, mode) = match job.output {
         Output::Render => {
             let m = state.models.find(&job.style, job.size)?;
-            (m.entry.id.clone(), m.entry.sha256.clone(), m.sketch_mode)
+            (m.entry.id.clone(), m.entry.identity(), m.sketch_mode)
         }
         Output::Sketch => match state.models.find(&job.style, job.size) {
             Ok(m) => (

@@ -29,12 +29,22 @@ pub fn test_models() -> PathBuf {
 /// The multi-style test model (one file, an output per style) that
 /// `make test-model` writes beside the plumbing model.
 pub fn test_models_multi() -> PathBuf {
+    test_models_beside("multi")
+}
+
+/// The multi-style test model split as export.py ships one: a graph per
+/// style, the weights in one external data file they share.
+pub fn test_models_split() -> PathBuf {
+    test_models_beside("split")
+}
+
+fn test_models_beside(kind: &str) -> PathBuf {
     let mut dir = test_models().into_os_string();
-    dir.push("-multi");
+    dir.push(format!("-{kind}"));
     let dir = PathBuf::from(dir);
     assert!(
         dir.join("manifest.json").is_file(),
-        "multi-style test model missing in {}: run `make test-model`",
+        "{kind} test model missing in {}: run `make test-model`",
         dir.display()
     );
     dir

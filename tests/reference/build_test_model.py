@@ -9,19 +9,26 @@ With --multi-out it also writes a multi-style model there, shaped as
 training/pix2pix/export.py exports one: the same trunk, one last convolution
 with 3 channels per style, and a named Tanh output per style, each output its
 own manifest entry (own style, own golden output) naming the one file.
+With --split-out, that model as export.py ships one: a graph per style
+(training/pix2pix/p2p/split_graph.py) whose shared weights sit in one
+external data file; each graph's output must equal the multi file's.
 
-usage: build_test_model.py --out DIR --golden-input SKETCH.png [--multi-out DIR]
+usage: build_test_model.py --out DIR --golden-input SKETCH.png [--multi-out DIR [--split-out DIR]]
 """
 import argparse
 import hashlib
 import json
 import pathlib
+import sys
 
 import numpy as np
 import onnx
 import onnxruntime as ort
 from onnx import TensorProto, helper, numpy_helper
 from PIL import Image
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "training" / "pix2pix"))
+from p2p.split_graph import save_shared, split_outputs  # noqa: E402 (after the path it is found on)
 
 SEED = 20221212
 # The multi-style model: (id suffix, style, output name, sizes). One entry
@@ -105,11 +112,12 @@ def to_tensor(png: pathlib.Path) -> np.ndarray:
     return (img / np.float32(127.5) - np.float32(1.0)).transpose(2, 0, 1)[None].copy()
 
 
-def write_multi(out: pathlib.Path, golden_input: pathlib.Path) -> None:
+def write_multi(out: pathlib.Path, golden_input: pathlib.Path, split_out: pathlib.Path | None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     model_path = out / "test-multi.onnx"
     names = [name for _, _, name, _ in MULTI]
-    onnx.save(build_graph(np.random.default_rng(SEED + 1), tuple(names)), model_path)
+    model = build_graph(np.random.default_rng(SEED + 1), tuple(names))
+    onnx.save(model, model_path)
 
     golden_in = out / "test-multi.golden-in.png"
     Image.open(golden_input).convert("RGB").save(golden_in)
@@ -117,30 +125,58 @@ def write_multi(out: pathlib.Path, golden_input: pathlib.Path) -> None:
     goldens = session.run(names, {"sketch": to_tensor(golden_in)})
     for a, b in zip(goldens, goldens[1:]):
         assert np.abs(a - b).max() > 0.01, "the styles must differ"
-    sha = hashlib.sha256(model_path.read_bytes()).hexdigest()
+    files = {name: (model_path, None) for name in names}
+    write_entries(out, golden_in, goldens, files, "one file, one graph output per style.", "--multi-out")
+    print(f"wrote {model_path} ({len(names)} outputs) and manifest ({model_path.stat().st_size} bytes)")
+    if split_out is None:
+        return
+
+    split_out.mkdir(parents=True, exist_ok=True)
+    weights = split_out / "test-split.weights"
+    graphs = {name: split_out / f"test-split-{suffix}.onnx" for suffix, _, name, _ in MULTI}
+    save_shared({graphs[name]: m for name, m in split_outputs(model).items()}, weights)
+    split_in = split_out / "test-split.golden-in.png"
+    split_in.write_bytes(golden_in.read_bytes())
+    for name, golden in zip(names, goldens):
+        y = ort.InferenceSession(str(graphs[name]), providers=["CPUExecutionProvider"]).run(
+            [name], {"sketch": to_tensor(split_in)})[0]
+        assert np.array_equal(y, golden), f"split graph {graphs[name].name} differs from the multi file's {name}"
+    write_entries(split_out, split_in, goldens, {n: (graphs[n], weights) for n in names},
+                  "one graph per style, the weights shared in one external data file.", "--split-out")
+    print(f"wrote {len(graphs)} graphs sharing {weights} ({weights.stat().st_size} bytes) and manifest")
+
+
+def write_entries(out: pathlib.Path, golden_in: pathlib.Path, goldens: list, files: dict, what: str,
+                  flag: str) -> None:
+    """The manifest of the multi-style test models: an entry per style, `files` its (graph, weights or None)."""
+    digest = lambda p: hashlib.sha256(p.read_bytes()).hexdigest()  # noqa: E731
     entries = []
+    prefix = golden_in.name.removesuffix(".golden-in.png")
     for (suffix, style, name, sizes), golden in zip(MULTI, goldens):
-        gout = f"test-multi-{suffix}.golden-out.npy"
+        gout = f"{prefix}-{suffix}.golden-out.npy"
         np.save(out / gout, golden.astype(np.float32))
-        entries.append({
-            "id": f"test-multi-{suffix}",
+        graph, weights = files[name]
+        entry = {
+            "id": f"{prefix}-{suffix}",
             "style": style,
             "display_name": f"Test multi {suffix}",
-            "description": "Random fixed-seed weights; one file, one graph output per style.",
+            "description": f"Random fixed-seed weights; {what}",
             "sizes": sizes,
-            "file": model_path.name,
-            "sha256": sha,
+            "file": graph.name,
+            "sha256": digest(graph),
             "input": "sketch",
             "output": name,
             "sketch_version": "p2p-precise-1",
             "golden": {"input": golden_in.name, "output": gout, "tolerance": 1e-4},
-            "provenance": {"built_by": "tests/reference/build_test_model.py --multi-out",
+            "provenance": {"built_by": f"tests/reference/build_test_model.py {flag}",
                            "seed": SEED + 1, "golden_size": Image.open(golden_in).size[0]},
             "quality": {},
-        })
+        }
+        if weights:
+            entry["external_data"] = {"file": weights.name, "sha256": digest(weights)}
+        entries.append(entry)
     manifest = {"format": "prot2prot-models", "version": 1, "models": entries}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
-    print(f"wrote {model_path} ({len(names)} outputs) and manifest ({model_path.stat().st_size} bytes)")
 
 
 def main() -> None:
@@ -148,6 +184,7 @@ def main() -> None:
     ap.add_argument("--out", type=pathlib.Path, required=True)
     ap.add_argument("--golden-input", type=pathlib.Path, required=True)
     ap.add_argument("--multi-out", type=pathlib.Path, help="also write the multi-style test model here")
+    ap.add_argument("--split-out", type=pathlib.Path, help="with --multi-out: also write it split, one graph per style")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
 
@@ -190,7 +227,7 @@ def main() -> None:
     (args.out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     print(f"wrote {model_path} and manifest ({model_path.stat().st_size} bytes)")
     if args.multi_out:
-        write_multi(args.multi_out, args.golden_input)
+        write_multi(args.multi_out, args.golden_input, args.split_out)
 
 
 if __name__ == "__main__":

@@ -11,11 +11,14 @@ crop), <id>.golden-out.npy (float32 NCHW output of Python onnxruntime
 [N, 3, H, W] float32 (pixel/127.5 - 1) with dynamic N, H, W (H, W multiples
 of 128) and returns `render` (tanh, in [-1, 1]).
 
-A multi-style generator (train.py --style all) becomes one file with an
-output per style, named after it, and one manifest entry per style naming
-that file and its output (the Rust loader shares one session among them):
---id is then a template, default '{style}-<size>'; the file and the golden
-input are named after it with style 'all', each golden output after its entry.
+A multi-style generator (train.py --style all) becomes one graph per style
+(<id>.onnx, its output named after the style) that computes only that
+style's head, and one external data file <all-id>.weights holding the
+weights every graph uses, once (p2p/split_graph.py: ONNX Runtime runs every
+node of a graph whatever output is asked for, so one graph with three heads
+made each render pay for three); each entry names its graph and the
+weights. --id is then a template, default '{style}-<size>'; the weights
+file and the golden input are named after it with style 'all'.
 
 The Rust loader refuses a model whose sha256, sketch version or golden
 output (max |diff| > tolerance) does not match, so the entry is written
@@ -44,6 +47,7 @@ from p2p.checkpoint import CheckpointError
 from p2p.checkpoint import load as load_checkpoint
 from p2p.networks import build_generator
 from p2p.sessions import make_session
+from p2p.split_graph import split_file
 
 OPSET = 17
 # Known, harmless messages of the TorchScript exporter: dynamo=False is chosen on
@@ -266,25 +270,37 @@ def export(args) -> int:
             print(f"float16 weights: max |diff| vs float32 {d16:.2e} > {args.fp16_tolerance}: keeping float32")
             tmp16.unlink()
     tmp32.replace(onnx_path)
+    files, external = {st: onnx_path for st in styles}, None
+    if multi:
+        whole = run_ort(onnx_path, x, names)
+        weights_path = out_dir / f"{stem}.weights"
+        files = {st: out_dir / f"{ids[st]}.onnx" for st in styles}
+        split_file(onnx_path, {outputs[st]: files[st] for st in styles}, weights_path)
+        onnx_path.unlink()
+        external = {"file": weights_path.name, "sha256": sha256(weights_path)}
+        for st, y in zip(styles, whole):
+            if not np.array_equal(run_ort(files[st], x, [outputs[st]])[0], y):
+                raise ExportError(f"{files[st].name} disagrees with the graph it was split from")
 
-    ys = run_ort(onnx_path, x, names)
-    if not all(np.array_equal(a, b) for a, b in zip(ys, run_ort(onnx_path, x, names))):
+    ys = [run_ort(files[st], x, [outputs[st]])[0] for st in styles]
+    if not all(np.array_equal(y, run_ort(files[st], x, [outputs[st]])[0]) for st, y in zip(styles, ys)):
         raise ExportError("onnxruntime output is not reproducible between two sessions")
     for st, y in zip(styles, ys):
         np.save(gout_paths[st], y.astype(np.float32))
     for s in sorted(set(sizes) | {size}):  # dynamic H/W really work at every served size
-        shapes = {y.shape for y in run_ort(onnx_path, np.zeros((1, 3, s, s), np.float32), names)}
+        z = np.zeros((1, 3, s, s), np.float32)
+        shapes = {run_ort(files[st], z, [outputs[st]])[0].shape for st in styles}
         if shapes != {(1, 3, s, s)}:
             raise ExportError(f"model outputs at {s}x{s} have shapes {sorted(shapes)}")
 
     # The bf16 fast path (OpenVINO EP) gets a tolerance measured on the golden input, per output.
     bf16 = {}
     for st in styles:
-        bf16[st] = measure_bf16(onnx_path, gin_path, gout_paths[st], outputs[st])
+        bf16[st] = measure_bf16(files[st], gin_path, gout_paths[st], outputs[st])
         m = bf16[st].pop("measured")
         print(f"OpenVINO bf16 on the golden input ({outputs[st]}): max |diff| {m['max_abs']:.4f}, "
               f"mean {m['mean_abs'] * 127.5:.3f} grey levels")
-    digest = sha256(onnx_path)
+    digests = {st: sha256(files[st]) for st in styles}
     spe = ck["schedule"]["steps_per_epoch"]
     provenance = {
         "trainer": "training/pix2pix/train.py (pix2pix, Isola et al. 2017, as in Durrant 2022)",
@@ -331,8 +347,9 @@ def export(args) -> int:
             "display_name": DISPLAY_NAMES[st],
             "description": args.description or DESCRIPTIONS[st],
             "sizes": sizes,
-            "file": onnx_path.name,
-            "sha256": digest,
+            "file": files[st].name,
+            "sha256": digests[st],
+            **({"external_data": external} if external else {}),
             "input": "sketch",
             "output": outputs[st],
             "sketch_version": ck["data"]["sketch_version"],
@@ -344,7 +361,7 @@ def export(args) -> int:
         if args.scale_step:
             entry["scaling"] = {"multiple_of": args.scale_step, "min_ssim": args.scale_min_ssim}
         old = next((m for m in models if m.get("id") == ids[st]), None)
-        if old is not None and old.get("sha256") == digest:
+        if old is not None and (old.get("sha256"), old.get("external_data")) == (digests[st], external):
             entry["quality"] = old.get("quality", {})  # same weights: the measured quality still holds
         if old is not None:
             models[models.index(old)] = entry
@@ -354,7 +371,8 @@ def export(args) -> int:
     tmp = args.manifest.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(manifest, indent=2) + "\n")
     tmp.replace(args.manifest)
-    print(f"wrote {onnx_path} ({onnx_path.stat().st_size / 1e6:.1f} MB, {weights}, sha256 {digest[:16]}…), "
+    written = sorted(set(files.values())) + ([out_dir / external["file"]] if external else [])
+    print(f"wrote {', '.join(f'{p.name} ({p.stat().st_size / 1e6:.1f} MB)' for p in written)} ({weights}), "
           f"{gin_path.name}, {', '.join(p.name for p in gout_paths.values())}")
     stale = unreferenced(args.manifest.parent, manifest)
     if stale:
@@ -368,9 +386,10 @@ def unreferenced(models_dir: Path, manifest: dict) -> list[str]:
     used = set()
     for m in manifest.get("models", []):
         used.add(m.get("file"))
+        used.add((m.get("external_data") or {}).get("file"))
         used.update((m.get("golden") or {}).get(k) for k in ("input", "output"))
     return sorted(p.name for p in models_dir.iterdir()
-                  if p.is_file() and p.name.endswith((".onnx", ".golden-in.png", ".golden-out.npy"))
+                  if p.is_file() and p.name.endswith((".onnx", ".weights", ".golden-in.png", ".golden-out.npy"))
                   and p.name not in used)
 
 
