@@ -71,6 +71,9 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--init-from", type=Path, default=None,
                    help="start G and D from this checkpoint (file, or run directory: its latest) with a fresh "
                         "optimiser and schedule, e.g. a run at a smaller size (the nets are fully convolutional)")
+    g.add_argument("--init-from-onnx", default=None, metavar="MANIFEST:ID[,ID...]",
+                   help="start G from shipped models instead (p2p/onnx_import.py), an entry per style in the "
+                        "run's order, e.g. models/manifest.json:simple_surf-512,chalk-512,chalk-512; D starts fresh")
     g.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     g.add_argument("--bf16", action="store_true", help="bfloat16 autocast (CPU or CUDA)")
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = torch default)")
@@ -97,6 +100,8 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
         ap.error("--steps must be >= 1")
     if a.init_from is not None and a.resume:
         ap.error("--init-from starts a new run; it cannot be combined with --resume")
+    if a.init_from_onnx is not None and (a.resume or a.init_from is not None):
+        ap.error("--init-from-onnx starts a new run; it cannot be combined with --resume or --init-from")
     return a
 
 

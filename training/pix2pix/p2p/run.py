@@ -23,7 +23,7 @@ import numpy as np
 import torch
 from PIL import Image
 
-from . import checkpoint
+from . import checkpoint, onnx_import
 from . import data as D
 from .aligned import AlignedData
 from .logs import JsonLog, StepLog, setup_logging
@@ -121,6 +121,8 @@ class TrainRun:
         else:
             if args.init_from is not None:
                 self._warm_start(args.init_from)
+            elif getattr(args, "init_from_onnx", None) is not None:
+                self._warm_start_onnx(args.init_from_onnx)
             (self.dir / "config.json").write_text(json.dumps(config_dict(args), indent=2) + "\n")
         model.set_schedule(const_steps, decay_steps, ck)
         del ck
@@ -186,6 +188,16 @@ class TrainRun:
                      "initialised_from": ck.get("init")}  # the whole warm-start chain
         (self.dir / "init_from.json").write_text(json.dumps(self.init, indent=2) + "\n")
         self.log.info("initialised G and D from %s (step %d at size %s)", src, ck["step"], ck["config"]["size"])
+
+    def _warm_start_onnx(self, spec: str) -> None:
+        """G from shipped ONNX models (D stays freshly initialised); init_from.json."""
+        try:
+            self.init = onnx_import.load(spec, self.model.G)
+        except onnx_import.OnnxImportError as e:
+            self.log.error("--init-from-onnx: %s", e)
+            raise Abort(2)
+        (self.dir / "init_from.json").write_text(json.dumps(self.init, indent=2) + "\n")
+        self.log.info("initialised G from %s (their golden outputs reproduced); D fresh", spec)
 
     # ---------------------------------------------------------------- steps
 

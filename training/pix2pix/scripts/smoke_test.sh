@@ -2,7 +2,7 @@
 # End-to-end smoke test of training/pix2pix on a tiny dataset built from
 # training/samples (never a product model): train, interrupt + resume (checked
 # bit-identical to an uninterrupted run), export, Rust `verify` and `render`,
-# evaluate, a generator for all styles (one file, an output per style), and step timings. Everything goes under $SMOKE (default
+# evaluate, a generator for all styles (a graph per style, the weights shared), and step timings. Everything goes under $SMOKE (default
 # /tmp/p2p-smoke); nothing is written to models/. Takes ~10 min on 2 busy cores.
 #
 #   training/pix2pix/scripts/smoke_test.sh            # all
@@ -63,7 +63,7 @@ echo "== Rust CLI"
 "$bin" render "$repo/../shared/structures/examples/5iy4.pdb" --models "$S/models" --style chalk --size 256 \
     --viewport '{"fit":true}' --out "$S/5iy4-chalk-256.png"
 
-echo "== one generator for all styles: train, export (one file, an output per style), Rust CLI"
+echo "== one generator for all styles: train, export (a graph per style, one weights file), Rust CLI"
 run train.py --style all --size 256 "${common[@]}" --run-dir "$S/runs/all-256" --bf16 --max-steps 10 \
     --log-every 5 --val-every 10 --lambda-ssim 50 2>/dev/null
 run export.py --checkpoint "$S/runs/all-256" --manifest "$S/models-all/manifest.json" --id "{style}-256-all" \
@@ -75,6 +75,11 @@ for st in simple_surf chalk chalk_shadow; do
 done
 run evaluate.py --manifest "$S/models-all/manifest.json" --id chalk_shadow-256-all "${common[@]}" \
     --out-dir "$S/eval-all" --timing-sizes "" 2>/dev/null
+
+echo "== a new run from the exported models alone (--init-from-onnx; it checks their golden outputs)"
+run train.py --style all --size 256 "${common[@]}" --run-dir "$S/runs/all-from-onnx" --bf16 --max-steps 2 \
+    --init-from-onnx "$S/models-all/manifest.json:simple_surf-256-all,chalk-256-all,chalk_shadow-256-all" 2>/dev/null
+grep -q '"step": 10' "$S/runs/all-from-onnx/init_from.json"
 
 echo "== evaluate"
 run evaluate.py --manifest "$S/models/manifest.json" --id chalk-256 "${common[@]}" --out-dir "$S/eval" \
