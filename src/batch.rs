@@ -528,8 +528,12 @@ pub fn run(a: &BatchArgs) -> Result<Summary, BatchError> {
         progress.note(&format!("line {} ({}): {}", f.line, f.what, f.reason));
     }
     if !todo.is_empty() {
-        let registry = Registry::load(&a.model.models, &a.model.session)
-            .map_err(|e| BatchError::Model(e.to_string()))?;
+        // Only the styles the jobs ask for: each model costs start-up time.
+        let styles: Vec<&str> = todo.iter().map(|(_, j)| j.style.as_str()).collect();
+        let registry = Registry::load_where(&a.model.models, &a.model.session, |e| {
+            styles.contains(&e.style.as_str())
+        })
+        .map_err(|e| BatchError::Model(e.to_string()))?;
         if let Some(e) = &registry.plugin_error {
             progress.note(&format!("warning: rendering on the CPU EP: {e}"));
         }

@@ -331,8 +331,12 @@ fn write_png(path: &Path, img: &image::RgbImage) -> Result<(), Failure> {
     write(path, &encode::png(img)?)
 }
 
-fn load_registry(a: &ModelArgs) -> Result<Registry, Failure> {
-    let r = Registry::load(&a.models, &a.session).map_err(|e| Failure::Model(e.to_string()))?;
+/// The models of `style` (all of them if none has it, or with `None`).
+fn load_registry(a: &ModelArgs, style: Option<&str>) -> Result<Registry, Failure> {
+    let r = Registry::load_where(&a.models, &a.session, |e| {
+        style.is_none_or(|s| e.style == s)
+    })
+    .map_err(|e| Failure::Model(e.to_string()))?;
     if let Some(e) = &r.plugin_error {
         eprintln!("prot2prot: warning: serving on the CPU EP: {e}");
     }
@@ -371,7 +375,7 @@ fn render(a: RenderArgs) -> Result<(), Failure> {
     let colorize = a.look.colorize()?;
     let selections = a.look.selections()?;
     let t_load = t0.elapsed();
-    let registry = load_registry(&a.model)?;
+    let registry = load_registry(&a.model, Some(&a.look.style))?;
     for r in &registry.refused {
         eprintln!("prot2prot: warning: model {} refused: {}", r.id, r.error);
     }
@@ -435,7 +439,7 @@ fn animate(a: AnimateArgs) -> Result<(), Failure> {
     let start = a.view.viewport()?;
     let structure = a.structure.load()?;
     let plan = spec.plan(&structure, &start)?;
-    let registry = load_registry(&a.model)?;
+    let registry = load_registry(&a.model, Some(&a.look.style))?;
     let req = RenderRequest {
         style: &a.look.style,
         size: a.view.size,
@@ -545,7 +549,7 @@ fn inspect(a: StructureArgs) -> Result<(), Failure> {
 }
 
 fn verify(a: ModelArgs) -> Result<(), Failure> {
-    let registry = load_registry(&a)?;
+    let registry = load_registry(&a, None)?;
     if registry.models.is_empty() && registry.refused.is_empty() {
         return Err(Failure::Model(
             prot2prot::error::ModelError::NoModels {

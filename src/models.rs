@@ -321,6 +321,8 @@ pub struct Registry {
     pub refused: Vec<Refused>,
     /// Why the OpenVINO plugin is not in use, when it was wanted but not loaded.
     pub plugin_error: Option<String>,
+    /// Styles of the manifest left unloaded ([`Registry::load_where`]).
+    pub unloaded_styles: Vec<String>,
 }
 
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
@@ -431,12 +433,34 @@ impl Registry {
     /// An error is returned when nothing can be served as asked: no
     /// manifest, no ONNX Runtime, or a forced EP/precision that is unusable.
     pub fn load(dir: &Path, opts: &SessionOptions) -> Result<Registry, ModelError> {
-        let manifest = Manifest::read(dir)?;
+        Self::load_where(dir, opts, |_| true)
+    }
+
+    /// [`Registry::load`] of the entries `wanted` picks, when it picks any
+    /// (a CLI render needs one style, and every model loaded costs its
+    /// checksums, sessions and golden runs); otherwise of every entry, so
+    /// that [`Registry::find`] can say what there is.
+    pub fn load_where(
+        dir: &Path,
+        opts: &SessionOptions,
+        wanted: impl Fn(&ModelEntry) -> bool,
+    ) -> Result<Registry, ModelError> {
+        let mut manifest = Manifest::read(dir)?;
+        let mut unloaded_styles = Vec::new();
+        if manifest.models.iter().any(&wanted) {
+            for e in manifest.models.iter().filter(|e| !wanted(e)) {
+                if !unloaded_styles.contains(&e.style) {
+                    unloaded_styles.push(e.style.clone());
+                }
+            }
+            manifest.models.retain(&wanted);
+        }
         let mut registry = Registry {
             dir: dir.to_path_buf(),
             models: Vec::new(),
             refused: Vec::new(),
             plugin_error: None,
+            unloaded_styles,
         };
         if manifest.models.is_empty() {
             return Ok(registry);
@@ -565,9 +589,12 @@ impl Registry {
             .filter(|m| m.entry.style == style)
             .collect();
         if of_style.is_empty() {
-            let mut styles: Vec<&str> =
-                self.models.iter().map(|m| m.entry.style.as_str()).collect();
-            styles.dedup();
+            let mut styles = self.styles();
+            for s in &self.unloaded_styles {
+                if !styles.contains(&s.as_str()) {
+                    styles.push(s);
+                }
+            }
             return Err(ModelError::UnknownStyle {
                 style: style.to_string(),
                 available: styles.join(", "),
@@ -843,6 +870,7 @@ mod tests {
             models: Vec::new(),
             refused: Vec::new(),
             plugin_error: None,
+            unloaded_styles: Vec::new(),
         };
         let e = empty.find("chalk", 512).err().unwrap().to_string();
         assert!(e.contains("no product model is installed in models"), "{e}");

@@ -280,6 +280,23 @@ fn split_graphs_share_one_weights_file_and_each_serve_their_style() {
 }
 
 #[test]
+fn loading_one_style_loads_its_models_only_and_still_names_every_style() {
+    let dir = common::test_models_split();
+    let opts = SessionOptions::default().cpu_f32();
+    let r = Registry::load_where(&dir, &opts, |e| e.style == "test_b").unwrap();
+    let ids: Vec<&str> = r.models.iter().map(|m| m.entry.id.as_str()).collect();
+    assert_eq!(ids, ["test-split-b"]);
+    assert_eq!(r.unloaded_styles, ["test_a", "test_c"]);
+    assert!(r.find("test_b", 128).is_ok());
+    let e = r.find("test_z", 128).err().unwrap().to_string();
+    assert!(e.contains("test_b, test_a, test_c"), "{e}");
+    // A style no entry has: everything loads, so the error can list it all.
+    let r = Registry::load_where(&dir, &opts, |e| e.style == "test_z").unwrap();
+    assert_eq!(r.models.len(), 3);
+    assert!(r.unloaded_styles.is_empty());
+}
+
+#[test]
 fn a_changed_or_missing_weights_file_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     common::copy_dir(&common::test_models_split(), dir.path());

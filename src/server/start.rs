@@ -53,6 +53,7 @@ pub fn run(config: Config) -> Result<(), StartError> {
                     error: e,
                 }],
                 plugin_error: None,
+                unloaded_styles: Vec::new(),
             }
         }
     };
