@@ -16,7 +16,8 @@ by request, so that a slow spell of a shared machine falls on all alike:
 
 A config is EP-PRECISION[:wWORKERS][:tTHREADS][:mMODELS] (workers: renders
 at once; threads: intra-op threads per inference, 0 = the service's default;
-models: a models folder other than the bundled one, to compare two exports).
+models: a models folder other than the bundled one, to compare two exports;
+relative to the repository root, without ':' or ',').
 --url measures one service that is already running instead.
 """
 import argparse
@@ -29,6 +30,7 @@ import socket
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 
@@ -94,11 +96,14 @@ def start(config: str) -> tuple[subprocess.Popen, str]:
     port = free_port()
     url = f"http://127.0.0.1:{port}"
     env = dict(os.environ, PROT2PROT_BIND=f"127.0.0.1:{port}", PROT2PROT_LOG="warn")
-    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # A file, not a pipe: services run for the whole measurement and a full pipe would block one.
+    log = tempfile.TemporaryFile()
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=log)
     deadline = time.time() + 120
     while time.time() < deadline:
         if proc.poll() is not None:
-            raise SystemExit(f"{config}: service exited {proc.returncode}: {proc.stderr.read().decode()[-2000:]}")
+            log.seek(0)
+            raise SystemExit(f"{config}: service exited {proc.returncode}: {log.read().decode()[-2000:]}")
         try:
             with urllib.request.urlopen(url + "/readyz", timeout=2) as r:
                 ready = json.load(r)

@@ -321,8 +321,9 @@ pub struct Registry {
     pub refused: Vec<Refused>,
     /// Why the OpenVINO plugin is not in use, when it was wanted but not loaded.
     pub plugin_error: Option<String>,
-    /// Styles of the manifest left unloaded ([`Registry::load_where`]).
-    pub unloaded_styles: Vec<String>,
+    /// Every style of the manifest, in its order, loaded or not
+    /// ([`Registry::load_where`]): what an unknown style is told exists.
+    pub manifest_styles: Vec<String>,
 }
 
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
@@ -446,13 +447,13 @@ impl Registry {
         wanted: impl Fn(&ModelEntry) -> bool,
     ) -> Result<Registry, ModelError> {
         let mut manifest = Manifest::read(dir)?;
-        let mut unloaded_styles = Vec::new();
-        if manifest.models.iter().any(&wanted) {
-            for e in manifest.models.iter().filter(|e| !wanted(e)) {
-                if !unloaded_styles.contains(&e.style) {
-                    unloaded_styles.push(e.style.clone());
-                }
+        let mut manifest_styles: Vec<String> = Vec::new();
+        for e in &manifest.models {
+            if !manifest_styles.contains(&e.style) {
+                manifest_styles.push(e.style.clone());
             }
+        }
+        if manifest.models.iter().any(&wanted) {
             manifest.models.retain(&wanted);
         }
         let mut registry = Registry {
@@ -460,7 +461,7 @@ impl Registry {
             models: Vec::new(),
             refused: Vec::new(),
             plugin_error: None,
-            unloaded_styles,
+            manifest_styles,
         };
         if manifest.models.is_empty() {
             return Ok(registry);
@@ -590,10 +591,8 @@ impl Registry {
             .collect();
         if of_style.is_empty() {
             let mut styles = self.styles();
-            for s in &self.unloaded_styles {
-                if !styles.contains(&s.as_str()) {
-                    styles.push(s);
-                }
+            if !self.manifest_styles.is_empty() {
+                styles = self.manifest_styles.iter().map(String::as_str).collect();
             }
             return Err(ModelError::UnknownStyle {
                 style: style.to_string(),
@@ -644,6 +643,15 @@ impl Registry {
     }
 }
 
+/// `name` is one normal path component (`a.onnx`, not `x/a.onnx`, `..` or `/a`).
+fn is_plain_file_name(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(
+        (parts.next(), parts.next()),
+        (Some(std::path::Component::Normal(_)), None)
+    )
+}
+
 fn load_one(
     dir: &Path,
     entry: ModelEntry,
@@ -655,6 +663,16 @@ fn load_one(
         id: entry.id.clone(),
         message,
     };
+    // File names only: a manifest reads nothing outside its folder.
+    let golden = [entry.golden.input.as_str(), entry.golden.output.as_str()];
+    for name in entry.files().iter().map(|(f, _)| *f).chain(golden) {
+        if !is_plain_file_name(name) {
+            return Err(invalid(format!(
+                "file {name:?}: expected the name of a file in {} (no folders, no '..')",
+                dir.display()
+            )));
+        }
+    }
     // Every file of it, before ONNX Runtime reads any.
     for (file, expected) in entry.files() {
         let file = dir.join(file);
@@ -870,7 +888,7 @@ mod tests {
             models: Vec::new(),
             refused: Vec::new(),
             plugin_error: None,
-            unloaded_styles: Vec::new(),
+            manifest_styles: Vec::new(),
         };
         let e = empty.find("chalk", 512).err().unwrap().to_string();
         assert!(e.contains("no product model is installed in models"), "{e}");

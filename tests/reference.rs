@@ -280,20 +280,68 @@ fn split_graphs_share_one_weights_file_and_each_serve_their_style() {
 }
 
 #[test]
+fn graphs_read_their_weights_from_the_file_the_manifest_checks() {
+    // ONNX Runtime reads each tensor's external-data location from the graph;
+    // the loader checks the manifest's external_data file: they must agree.
+    let script = "import json, sys, onnx\n\
+        d = sys.argv[1]\n\
+        for e in json.load(open(d + '/manifest.json'))['models']:\n\
+        \x20   g = onnx.load(d + '/' + e['file'], load_external_data=False).graph\n\
+        \x20   locs = {kv.value for t in g.initializer if t.data_location == 1 for kv in t.external_data if kv.key == 'location'}\n\
+        \x20   want = {e['external_data']['file']} if e.get('external_data') else set()\n\
+        \x20   assert locs == want, (e['id'], locs, want)\n\
+        \x20   print(e['id'], sorted(locs))\n";
+    for dir in [common::test_models_split(), common::root().join("models")] {
+        let o = Command::new(common::python())
+            .args(["-c", script])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{}: {out}{}",
+            dir.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(out.contains(".weights"), "{out}");
+    }
+}
+
+#[test]
+fn a_manifest_names_files_in_its_own_folder_only() {
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_dir(&common::test_models_split(), dir.path());
+    let mut m = multi_manifest(dir.path());
+    m["models"][0]["external_data"]["file"] = "../test-split.weights".into();
+    m["models"][1]["golden"]["input"] = "/etc/hostname".into();
+    std::fs::write(dir.path().join("manifest.json"), m.to_string()).unwrap();
+    let r = Registry::load(dir.path(), &SessionOptions::default().cpu_f32()).unwrap();
+    assert_eq!(r.refused.len(), 2);
+    for (refused, name) in r
+        .refused
+        .iter()
+        .zip(["../test-split.weights", "/etc/hostname"])
+    {
+        let e = refused.error.to_string();
+        assert!(e.contains(name) && e.contains("no folders"), "{e}");
+    }
+    assert_eq!(r.models.len(), 1);
+}
+
+#[test]
 fn loading_one_style_loads_its_models_only_and_still_names_every_style() {
     let dir = common::test_models_split();
     let opts = SessionOptions::default().cpu_f32();
     let r = Registry::load_where(&dir, &opts, |e| e.style == "test_b").unwrap();
     let ids: Vec<&str> = r.models.iter().map(|m| m.entry.id.as_str()).collect();
     assert_eq!(ids, ["test-split-b"]);
-    assert_eq!(r.unloaded_styles, ["test_a", "test_c"]);
     assert!(r.find("test_b", 128).is_ok());
     let e = r.find("test_z", 128).err().unwrap().to_string();
-    assert!(e.contains("test_b, test_a, test_c"), "{e}");
+    assert!(e.contains("available: test_a, test_b, test_c"), "{e}");
     // A style no entry has: everything loads, so the error can list it all.
     let r = Registry::load_where(&dir, &opts, |e| e.style == "test_z").unwrap();
     assert_eq!(r.models.len(), 3);
-    assert!(r.unloaded_styles.is_empty());
 }
 
 #[test]

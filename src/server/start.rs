@@ -53,7 +53,7 @@ pub fn run(config: Config) -> Result<(), StartError> {
                     error: e,
                 }],
                 plugin_error: None,
-                unloaded_styles: Vec::new(),
+                manifest_styles: Vec::new(),
             }
         }
     };

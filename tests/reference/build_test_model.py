@@ -28,7 +28,7 @@ from onnx import TensorProto, helper, numpy_helper
 from PIL import Image
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "training" / "pix2pix"))
-from p2p.split_graph import save_shared, split_outputs  # noqa: E402 (after the path it is found on)
+from p2p.split_graph import save_shared, split_outputs, weights_name  # noqa: E402 (after the path it is found on)
 
 SEED = 20221212
 # The multi-style model: (id suffix, style, output name, sizes). One entry
@@ -86,12 +86,23 @@ def build_graph(rng: np.random.Generator, outputs=("render",)) -> onnx.ModelProt
     if len(outputs) == 1:
         act(out, outputs[0], "Tanh")
     else:
+        # Both shapes split_graph.py must handle: export.py's for the first output (Tanh on every
+        # channel, then its Slice), Slice then Tanh for the others; and the head's weight stored
+        # float16 behind a Cast, as export.py stores weights.
+        i = next(k for k, t in enumerate(inits) if t.name == "d2c_w")
+        w16 = numpy_helper.to_array(inits[i]).astype(np.float16)
+        inits[i] = numpy_helper.from_array(w16, "d2c_w__fp16")
+        nodes.insert(0, helper.make_node("Cast", ["d2c_w__fp16"], ["d2c_w"], to=TensorProto.FLOAT))
+        act(out, "all_tanh", "Tanh")
         for k, name in enumerate(outputs):
             ends = [name + "_start", name + "_end", name + "_axis"]
             for n, v in zip(ends, [3 * k, 3 * k + 3, 1]):
                 inits.append(numpy_helper.from_array(np.array([v], np.int64), n))
-            nodes.append(helper.make_node("Slice", [out, *ends], [name + "_rgb"]))
-            act(name + "_rgb", name, "Tanh")
+            if k == 0:
+                nodes.append(helper.make_node("Slice", ["all_tanh", *ends], [name]))
+            else:
+                nodes.append(helper.make_node("Slice", [out, *ends], [name + "_rgb"]))
+                act(name + "_rgb", name, "Tanh")
 
     dims = [1, 3, "height", "width"]
     graph = helper.make_graph(
@@ -132,9 +143,15 @@ def write_multi(out: pathlib.Path, golden_input: pathlib.Path, split_out: pathli
         return
 
     split_out.mkdir(parents=True, exist_ok=True)
-    weights = split_out / "test-split.weights"
+    weights = split_out / weights_name("test-split")
     graphs = {name: split_out / f"test-split-{suffix}.onnx" for suffix, _, name, _ in MULTI}
-    save_shared({graphs[name]: m for name, m in split_outputs(model).items()}, weights)
+    parts = split_outputs(model)
+    for name, m in parts.items():
+        # The point of the split: each graph computes its own 3 channels, nothing sliced off.
+        ops = [n.op_type for n in m.graph.node]
+        head = next(t for t in m.graph.initializer if t.name.startswith(name + ".head.weight"))
+        assert "Slice" not in ops and head.dims[1] == 3, f"{name}: ops {ops}, head {list(head.dims)}"
+    save_shared({graphs[name]: m for name, m in parts.items()}, weights)
     split_in = split_out / "test-split.golden-in.png"
     split_in.write_bytes(golden_in.read_bytes())
     for name, golden in zip(names, goldens):

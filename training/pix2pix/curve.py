@@ -47,7 +47,10 @@ def lineage(run: Path) -> list[Path]:
         init = run / "init_from.json"
         if not init.is_file():
             break
-        ck = Path(json.loads(init.read_text())["checkpoint"])
+        source = json.loads(init.read_text())
+        if "checkpoint" not in source:
+            break  # started from shipped models (--init-from-onnx): no earlier run to follow
+        ck = Path(source["checkpoint"])
         run = ck.parent.parent if ck.parent.name == "checkpoints" else ck  # .../<run>/checkpoints/ckpt-N.pt
     return chain[::-1]
 

@@ -47,7 +47,7 @@ from p2p.checkpoint import CheckpointError
 from p2p.checkpoint import load as load_checkpoint
 from p2p.networks import build_generator
 from p2p.sessions import make_session
-from p2p.split_graph import split_file
+from p2p.split_graph import SplitError, split_file, weights_name
 
 OPSET = 17
 # Known, harmless messages of the TorchScript exporter: dynamo=False is chosen on
@@ -201,7 +201,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         return export(args)
-    except (ExportError, CheckpointError, D.DataError) as e:
+    except (ExportError, CheckpointError, D.DataError, SplitError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
 
@@ -273,7 +273,7 @@ def export(args) -> int:
     files, external = {st: onnx_path for st in styles}, None
     if multi:
         whole = run_ort(onnx_path, x, names)
-        weights_path = out_dir / f"{stem}.weights"
+        weights_path = out_dir / weights_name(stem)
         files = {st: out_dir / f"{ids[st]}.onnx" for st in styles}
         split_file(onnx_path, {outputs[st]: files[st] for st in styles}, weights_path)
         onnx_path.unlink()

@@ -19,12 +19,13 @@ import json
 import sys
 from pathlib import Path
 
+import google.protobuf.message
 import numpy as np
 import onnx
 
 from export import MANIFEST_FORMAT, run_ort, sha256
 from p2p import data as D
-from p2p.split_graph import SplitError, split_file
+from p2p.split_graph import SplitError, split_file, weights_name
 from PIL import Image
 
 
@@ -38,7 +39,10 @@ def split_manifest(manifest_path: Path) -> list[str]:
     done, old_files = [], []
     for name in dict.fromkeys(e["file"] for e in entries):
         src = d / name
-        graph_outputs = [o.name for o in onnx.load(str(src), load_external_data=False).graph.output]
+        try:
+            graph_outputs = [o.name for o in onnx.load(str(src), load_external_data=False).graph.output]
+        except (OSError, google.protobuf.message.DecodeError) as e:
+            raise SplitError(f"{src}: {e}") from e
         if len(graph_outputs) < 2:
             continue
         users = [e for e in entries if e["file"] == name]
@@ -47,7 +51,7 @@ def split_manifest(manifest_path: Path) -> list[str]:
         clash = sorted(p.name for p in graphs.values() if p.name in taken or p == src)
         if clash:
             raise SplitError(f"{name}: the new graphs would overwrite files other entries name: {clash}")
-        weights = d / (src.stem + ".weights")
+        weights = d / weights_name(src.stem)
         split_file(src, graphs, weights)
         for e in users:
             x = D.to_tensor_np(np.asarray(Image.open(d / e["golden"]["input"]).convert("RGB")))
@@ -63,7 +67,7 @@ def split_manifest(manifest_path: Path) -> list[str]:
                                                                                 "sha256": sha256(weights)}}
             # In export.py's key order: the weights file right after the graph's checksum.
             items = [(k, v) for k, v in e.items() if k not in new_keys]
-            at = next(i for i, (k, _) in enumerate(items) if k == "input")
+            at = next((i for i, (k, _) in enumerate(items) if k == "input"), len(items))
             e.clear()
             e.update(items[:at] + list(new_keys.items()) + items[at:])
             if isinstance(e.get("provenance"), dict):
@@ -86,7 +90,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         done = split_manifest(args.manifest)
-    except (SplitError, OSError, KeyError, json.JSONDecodeError) as e:
+    except (SplitError, OSError, KeyError, TypeError, json.JSONDecodeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
     print("\n".join(done) if done else f"{args.manifest}: no file with several outputs")

@@ -12,7 +12,8 @@ first entry's, each style's last convolution the head of its entry (so a style
 without a shipped head of this generator can start from a related style's, as
 chalk_shadow from chalk above). Every entry must hold the same trunk. The
 export's parameter names are the U-Net's (export.py: `G.` for a multi-style
-generator, `__fp16` for float16 storage; split_graph.py: `<output>.head.*`).
+generator, `__fp16` for float16 storage; split_graph.py: `<output>.head.*`),
+and each entry's files must match the manifest's sha256.
 The import is checked: the rebuilt generator must reproduce each entry's
 golden output.
 """
@@ -22,17 +23,36 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import google.protobuf.message
 import numpy as np
 import onnx
 import torch
 from onnx import numpy_helper
 from PIL import Image
 
-HEAD = "model.model.4"  # the outermost U-Net block's last convolution (networks.UnetGenerator)
+from .split_graph import HEAD as SPLIT_HEAD
+from .split_graph import STORED
 
 
 class OnnxImportError(Exception):
     pass
+
+
+def _head_name(G: torch.nn.Module) -> tuple[str, int]:
+    """The generator's last convolution (the per-style head) and its output-channel axis."""
+    last = None
+    for name, m in G.named_modules():
+        if isinstance(m, (torch.nn.Conv2d, torch.nn.ConvTranspose2d)):
+            last = (name, 1 if isinstance(m, torch.nn.ConvTranspose2d) else 0)
+    if last is None:
+        raise OnnxImportError("the generator has no convolution")
+    return last
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def parse_spec(spec: str) -> tuple[Path, list[str]]:
@@ -55,23 +75,36 @@ def _entries(manifest: Path, ids: list[str]) -> list[dict]:
     return [by_id[i] for i in ids]
 
 
-def _tensors(path: Path) -> dict[str, np.ndarray]:
-    """Initializers by U-Net parameter name (float32), the head under its output name."""
-    g = onnx.load(str(path)).graph  # external data too, resolved next to the graph
+def _tensors(d: Path, entry: dict) -> dict[str, np.ndarray]:
+    """The entry's initializers by U-Net parameter name (float32), a split head under its output name;
+    its files checked against the manifest's sha256 first."""
+    files = [(entry["file"], entry["sha256"])]
+    if entry.get("external_data"):
+        files.append((entry["external_data"]["file"], entry["external_data"]["sha256"]))
+    for name, expected in files:
+        if _sha256(d / name) != expected:
+            raise OnnxImportError(f"{d / name}: sha256 differs from the manifest's ({entry['id']})")
+    g = onnx.load(str(d / entry["file"])).graph  # external data too, resolved next to the graph
     out = {}
     for t in g.initializer:
-        name = t.name.removesuffix("__fp16").removesuffix("__stored").removeprefix("G.")
+        name = t.name.removesuffix("__fp16").removesuffix(STORED).removeprefix("G.")
         out[name] = numpy_helper.to_array(t).astype(np.float32)
     return out
 
 
-def _head(t: dict[str, np.ndarray], output: str) -> tuple[np.ndarray, np.ndarray]:
-    """The 3-channel last convolution serving `output`: a split graph's head, or its rows of a one-head graph."""
-    if f"{output}.head.weight" in t:
-        return t[f"{output}.head.weight"], t[f"{output}.head.bias"]
-    w, b = t[f"{HEAD}.weight"], t[f"{HEAD}.bias"]
-    if w.shape[0] != 3:
-        raise OnnxImportError(f"output {output!r}: a {w.shape[0]}-channel head without a per-output split")
+def _is_head(key: str, head: str) -> bool:
+    return key.startswith(head + ".") or SPLIT_HEAD in key
+
+
+def _head(t: dict[str, np.ndarray], output: str, head: str, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """The 3-channel last convolution serving `output`: a split graph's head, or a one-head graph's."""
+    if f"{output}{SPLIT_HEAD}weight" in t:
+        return t[f"{output}{SPLIT_HEAD}weight"], t[f"{output}{SPLIT_HEAD}bias"]
+    if f"{head}.weight" not in t:
+        raise OnnxImportError(f"output {output!r}: no head {head!r} in the graph (another architecture?)")
+    w, b = t[f"{head}.weight"], t[f"{head}.bias"]
+    if w.shape[axis] != 3:
+        raise OnnxImportError(f"output {output!r}: a {w.shape[axis]}-channel head without a per-output split")
     return w, b
 
 
@@ -82,22 +115,26 @@ def load(spec: str, G: torch.nn.Module) -> dict:
 
     manifest, ids = parse_spec(spec)
     entries = _entries(manifest, ids)
-    n_styles = G.state_dict()[f"{HEAD}.weight"].shape[0] // 3
+    head, axis = _head_name(G)
+    n_styles = G.state_dict()[f"{head}.weight"].shape[axis] // 3
     if len(entries) != n_styles:
         raise OnnxImportError(f"--init-from-onnx names {len(entries)} entries for a generator of {n_styles} "
-                           f"style(s): one per style, in the run's style order")
+                              f"style(s): one per style, in the run's style order")
     d = manifest.parent
-    loaded = [_tensors(d / e["file"]) for e in entries]
-    trunk = {k: v for k, v in loaded[0].items() if not k.startswith(HEAD + ".") and ".head." not in k}
+    try:
+        loaded = [_tensors(d, e) for e in entries]
+    except (OSError, KeyError, TypeError, google.protobuf.message.DecodeError) as e:
+        raise OnnxImportError(f"{manifest}: {e!r}") from e
+    trunk = {k: v for k, v in loaded[0].items() if not _is_head(k, head)}
     for e, t in zip(entries[1:], loaded[1:]):
-        other = {k: v for k, v in t.items() if not k.startswith(HEAD + ".") and ".head." not in k}
+        other = {k: v for k, v in t.items() if not _is_head(k, head)}
         if other.keys() != trunk.keys() or any(not np.array_equal(other[k], trunk[k]) for k in trunk):
             raise OnnxImportError(f"{e['id']} does not share {entries[0]['id']}'s trunk: they are different "
-                               f"generators")
-    heads = [_head(t, e["output"]) for e, t in zip(entries, loaded)]
+                                  f"generators")
+    heads = [_head(t, e["output"], head, axis) for e, t in zip(entries, loaded)]
     state = {k: torch.from_numpy(v) for k, v in trunk.items()}
-    state[f"{HEAD}.weight"] = torch.from_numpy(np.concatenate([w for w, _ in heads]))
-    state[f"{HEAD}.bias"] = torch.from_numpy(np.concatenate([b for _, b in heads]))
+    state[f"{head}.weight"] = torch.from_numpy(np.concatenate([w for w, _ in heads], axis=axis))
+    state[f"{head}.bias"] = torch.from_numpy(np.concatenate([b for _, b in heads]))
     try:
         G.load_state_dict(state, strict=True)
     except RuntimeError as e:
@@ -113,10 +150,13 @@ def load(spec: str, G: torch.nn.Module) -> dict:
             if e["id"] in seen:
                 continue  # a head reused for another style: checked once, as its own
             seen.add(e["id"])
-            x = D.to_tensor_np(np.asarray(Image.open(d / e["golden"]["input"]).convert("RGB")))
+            try:
+                x = D.to_tensor_np(np.asarray(Image.open(d / e["golden"]["input"]).convert("RGB")))
+                golden = np.load(d / e["golden"]["output"])
+            except (OSError, KeyError, ValueError) as err:
+                raise OnnxImportError(f"{e['id']}: golden files: {err!r}") from err
             with torch.no_grad():
                 y = G(torch.from_numpy(x).to(next(G.parameters()).device))[:, 3 * k:3 * k + 3].cpu().numpy()
-            golden = np.load(d / e["golden"]["output"])
             diff = float(np.abs(y - golden).max())
             if not diff < 1e-3:
                 raise OnnxImportError(f"{e['id']}: the imported generator's output differs from the golden output "
@@ -125,7 +165,10 @@ def load(spec: str, G: torch.nn.Module) -> dict:
         G.train(was_training)
     prov = entries[0].get("provenance") or {}
     return {
-        "onnx": {"manifest": str(manifest), "ids": ids, "sha256": [e["sha256"] for e in entries]},
+        # Each entry's files: the graph's sha256, and its weights file's where it has one.
+        "onnx": {"manifest": str(manifest), "ids": ids,
+                 "sha256": [[e["sha256"]] + ([e["external_data"]["sha256"]] if e.get("external_data") else [])
+                            for e in entries]},
         # export.py's chain totals add these: the imported generator's whole training.
         "step": prov.get("total_steps", prov.get("steps", 0)),
         "wall_s": prov.get("total_train_wall_s", prov.get("train_wall_s", 0.0)),

@@ -16,15 +16,24 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
+import google.protobuf.message
 import numpy as np
 import onnx
 from onnx import TensorProto, helper, numpy_helper
 
 ALIGN = 4096
+# A split graph's own last convolution: f"{output}{HEAD}weight" / f"{output}{HEAD}bias" (p2p/onnx_import.py
+# reads them back), stored as float16 under that name + STORED when the trunk is.
+HEAD, STORED = ".head.", "__stored"
 
 
 class SplitError(Exception):
     pass
+
+
+def weights_name(stem: str) -> str:
+    """The shared weights file of the graphs split from `<stem>.onnx`."""
+    return f"{stem}.weights"
 
 
 def _consts(g: onnx.GraphProto) -> dict[str, np.ndarray]:
@@ -74,12 +83,14 @@ UNARY = ("Tanh", "Sigmoid", "Relu", "Identity")
 def split_outputs(model: onnx.ModelProto) -> dict[str, onnx.ModelProto]:
     """One model per graph output. An output made as Slice(axis 1, s:e) of a Conv or
     ConvTranspose, with element-wise ops before or after the Slice (export.py's Tanh
-    after it, the test model's before), becomes the same ops on a convolution that
+    before it: the U-Net ends in Tanh and PerStyle slices that), becomes the same ops on a convolution that
     computes only channels s:e (its weight and bias rows s:e); what that output
     does not need is dropped."""
     g = model.graph
     consts = _consts(g)
     outputs = {o.name for o in g.output}
+    if len(outputs) < 2:
+        raise SplitError(f"the graph has {len(outputs)} output(s): nothing to split")
     out: dict[str, onnx.ModelProto] = {}
     for o in g.output:
         ops, sl, n = [], None, _producer(g, o.name)
@@ -93,8 +104,11 @@ def split_outputs(model: onnx.ModelProto) -> dict[str, onnx.ModelProto]:
         if sl is None or conv.op_type not in ("Conv", "ConvTranspose") or len(conv.input) != 3:
             raise SplitError(f"output {o.name!r}: expected a Conv or ConvTranspose with a bias, a channel Slice and "
                              f"element-wise ops ({', '.join(UNARY)}), found {conv.op_type}")
-        starts, ends, axes = (consts[sl.input[i]] for i in (1, 2, 3))
-        steps = consts[sl.input[4]] if len(sl.input) > 4 else np.ones(1, np.int64)
+        bounds = [name for name in sl.input[1:5] if name]
+        if len(bounds) < 3 or any(name not in consts for name in bounds):
+            raise SplitError(f"output {o.name!r}: its Slice needs constant starts, ends and axes")
+        starts, ends, axes = (consts[name] for name in bounds[:3])
+        steps = consts[bounds[3]] if len(bounds) > 3 else np.ones(1, np.int64)
         if list(axes) != [1] or list(steps) != [1]:
             raise SplitError(f"output {o.name!r}: expected a Slice on axis 1 with step 1, got axes {axes}, steps {steps}")
         if any(a.name == "group" and a.i != 1 for a in conv.attribute):
@@ -107,23 +121,26 @@ def split_outputs(model: onnx.ModelProto) -> dict[str, onnx.ModelProto]:
         m = onnx.ModelProto()
         m.CopyFrom(model)
         mg = m.graph
-        wk, bk = f"{o.name}.head.weight", f"{o.name}.head.bias"
+        wk, bk = f"{o.name}{HEAD}weight", f"{o.name}{HEAD}bias"
         head = []  # the head's rows in their stored precision, cast to float32 like the trunk's
         for name, arr in ((wk, w_k), (bk, b[s:e])):
             arr = np.ascontiguousarray(arr)
             if arr.dtype == np.float32:
                 mg.initializer.append(numpy_helper.from_array(arr, name))
             else:
-                mg.initializer.append(numpy_helper.from_array(arr, name + "__stored"))
-                head.append(helper.make_node("Cast", [name + "__stored"], [name], to=TensorProto.FLOAT))
+                mg.initializer.append(numpy_helper.from_array(arr, name + STORED))
+                head.append(helper.make_node("Cast", [name + STORED], [name], to=TensorProto.FLOAT))
         conv_k = onnx.NodeProto()
         conv_k.CopyFrom(conv)
         conv_k.name, conv_k.input[1], conv_k.input[2] = f"{o.name}/head/{conv.op_type}", wk, bk
         x = conv_k.output[0] = f"{o.name}/head/{conv.op_type}_output_0"
         tail = [conv_k]
-        for k, op in enumerate(reversed(ops)):  # graph order
+        for k, op in enumerate(reversed(ops)):  # graph order; a copy keeps attributes and domain
             y = o.name if k == len(ops) - 1 else f"{o.name}/head/{op.op_type}_{k}_output_0"
-            tail.append(helper.make_node(op.op_type, [x], [y], name=f"{o.name}/head/{op.op_type}_{k}"))
+            node = onnx.NodeProto()
+            node.CopyFrom(op)
+            node.name, node.input[0], node.output[0] = f"{o.name}/head/{op.op_type}_{k}", x, y
+            tail.append(node)
             x = y
         if not ops:
             tail.append(helper.make_node("Identity", [x], [o.name], name=f"{o.name}/head/Identity"))
@@ -188,7 +205,10 @@ def save_shared(models: dict[Path, onnx.ModelProto], weights: Path) -> None:
 def split_file(src: Path, graphs: dict[str, Path], weights: Path) -> None:
     """Splits the graph in `src`: for each output name in `graphs`, its own graph at that
     path; what they all use goes once into `weights`."""
-    parts = split_outputs(onnx.load(str(src)))
+    try:
+        parts = split_outputs(onnx.load(str(src)))
+    except (OSError, onnx.checker.ValidationError, google.protobuf.message.DecodeError) as e:
+        raise SplitError(f"{src}: {e}") from e
     missing = set(graphs) - set(parts)
     if missing:
         raise SplitError(f"{src}: no output {sorted(missing)}; it has {sorted(parts)}")
