@@ -197,16 +197,27 @@ fn multi_manifest(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }
 
+/// The three-style test model in `dir`, loaded on the default backend plan
+/// and on the CPU EP in f32, every entry served.
+fn three_styles_on_each_backend(dir: &std::path::Path) -> Vec<Registry> {
+    [
+        SessionOptions::default(),
+        SessionOptions::default().cpu_f32(),
+    ]
+    .iter()
+    .map(|opts| {
+        let registry = Registry::load(dir, opts).unwrap();
+        assert!(registry.ready(), "{:?}", registry.refused);
+        assert_eq!(registry.models.len(), 3);
+        registry
+    })
+    .collect()
+}
+
 #[test]
 fn entries_naming_one_file_share_one_session_and_each_serve_their_output() {
     let dir = common::test_models_multi();
-    for opts in [
-        SessionOptions::default(),
-        SessionOptions::default().cpu_f32(),
-    ] {
-        let registry = Registry::load(&dir, &opts).unwrap();
-        assert!(registry.ready(), "{:?}", registry.refused);
-        assert_eq!(registry.models.len(), 3);
+    for registry in three_styles_on_each_backend(&dir) {
         assert_eq!(registry.by_session().len(), 1, "one session for one file");
         let first = registry.models[0].generator.session();
         assert!(
@@ -255,13 +266,7 @@ fn split_graphs_share_one_weights_file_and_each_serve_their_style() {
         .unwrap()
         .to_rgb8();
     let input = generator::to_tensor(&img);
-    for opts in [
-        SessionOptions::default(),
-        SessionOptions::default().cpu_f32(),
-    ] {
-        let registry = Registry::load(&dir, &opts).unwrap();
-        assert!(registry.ready(), "{:?}", registry.refused);
-        assert_eq!(registry.models.len(), 3);
+    for registry in three_styles_on_each_backend(&dir) {
         assert_eq!(registry.by_session().len(), 3, "a session per graph");
         for (k, m) in registry.models.iter().enumerate() {
             assert!(m.reference.passed, "{}", m.reference.summary());
