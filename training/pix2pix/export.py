@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import shutil
 import sys
 import warnings
 from pathlib import Path
@@ -207,6 +208,15 @@ def main(argv=None) -> int:
 
 
 def export(args) -> int:
+    stage: list[Path] = []
+    try:
+        return _export(args, stage)
+    finally:  # a failed export leaves models/ as it was
+        for d in stage:
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def _export(args, stage: list[Path]) -> int:
     ck, ck_path = load_checkpoint(args.checkpoint.expanduser())
     cfg, arch = ck["config"], ck["arch"]
     multiple = 2 ** arch["num_downs"]
@@ -224,8 +234,14 @@ def export(args) -> int:
     sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else [size]
     if any(s % multiple for s in sizes):
         raise ExportError(f"every size must be a multiple of {multiple}: {sizes}")
-    out_dir = args.manifest.parent
-    out_dir.mkdir(parents=True, exist_ok=True)
+    final_dir = args.manifest.parent
+    final_dir.mkdir(parents=True, exist_ok=True)
+    # Everything is written and checked in a folder of its own (graphs name their weights file relative
+    # to themselves), and moved beside the manifest only once every check has passed.
+    out_dir = final_dir / f".export-{stem}.tmp"
+    shutil.rmtree(out_dir, ignore_errors=True)
+    out_dir.mkdir()
+    stage.append(out_dir)
     onnx_path = out_dir / f"{stem}.onnx"
     gin_path = out_dir / f"{stem}.golden-in.png"
     gout_paths = {st: out_dir / f"{ids[st]}.golden-out.npy" for st in styles}
@@ -368,10 +384,13 @@ def export(args) -> int:
         else:
             models.append(entry)
         print(f"{'updated' if old else 'added'} {ids[st]!r} (output {outputs[st]!r}) in {args.manifest}")
+    for p in sorted(out_dir.iterdir()):  # every check passed: into place, then the manifest names them
+        p.replace(final_dir / p.name)
     tmp = args.manifest.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(manifest, indent=2) + "\n")
     tmp.replace(args.manifest)
-    written = sorted(set(files.values())) + ([out_dir / external["file"]] if external else [])
+    written = [final_dir / p.name for p in sorted(set(files.values()))]
+    written += [final_dir / external["file"]] if external else []
     print(f"wrote {', '.join(f'{p.name} ({p.stat().st_size / 1e6:.1f} MB)' for p in written)} ({weights}), "
           f"{gin_path.name}, {', '.join(p.name for p in gout_paths.values())}")
     stale = unreferenced(args.manifest.parent, manifest)
