@@ -28,7 +28,6 @@ only after the exported file has passed the same check here.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import shutil
 import sys
@@ -46,6 +45,7 @@ from p2p import data as D
 from p2p.bf16 import measure as measure_bf16
 from p2p.checkpoint import CheckpointError
 from p2p.checkpoint import load as load_checkpoint
+from p2p.paths import sha256
 from p2p.networks import build_generator
 from p2p.sessions import make_session
 from p2p.split_graph import SplitError, split_file, weights_name
@@ -168,10 +168,6 @@ def chain_totals(ck: dict) -> dict:
     while init:
         steps, wall, init = steps + init["step"], wall + init["wall_s"], init.get("initialised_from")
     return {"total_steps": steps, "total_train_wall_s": round(wall, 1)}
-
-
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def main(argv=None) -> int:

@@ -23,8 +23,9 @@ import google.protobuf.message
 import numpy as np
 import onnx
 
-from export import MANIFEST_FORMAT, run_ort, sha256
+from export import MANIFEST_FORMAT, run_ort
 from p2p import data as D
+from p2p.paths import sha256
 from p2p.split_graph import SplitError, split_file, weights_name
 from PIL import Image
 

@@ -30,6 +30,7 @@ import torch
 from onnx import numpy_helper
 from PIL import Image
 
+from .paths import sha256
 from .split_graph import HEAD as SPLIT_HEAD
 from .split_graph import STORED
 
@@ -47,12 +48,6 @@ def _head_name(G: torch.nn.Module) -> tuple[str, int]:
     if last is None:
         raise OnnxImportError("the generator has no convolution")
     return last
-
-
-def _sha256(path: Path) -> str:
-    import hashlib
-
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def parse_spec(spec: str) -> tuple[Path, list[str]]:
@@ -82,7 +77,7 @@ def _tensors(d: Path, entry: dict) -> dict[str, np.ndarray]:
     if entry.get("external_data"):
         files.append((entry["external_data"]["file"], entry["external_data"]["sha256"]))
     for name, expected in files:
-        if _sha256(d / name) != expected:
+        if sha256(d / name) != expected:
             raise OnnxImportError(f"{d / name}: sha256 differs from the manifest's ({entry['id']})")
     g = onnx.load(str(d / entry["file"])).graph  # external data too, resolved next to the graph
     out = {}

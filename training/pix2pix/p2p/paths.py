@@ -1,8 +1,10 @@
-"""Default locations shared by the entry points. Imports nothing heavy, so
-tools that need no torch (curve.py, evaluate.py) can use it."""
+"""Default locations shared by the entry points, and the file checksum they
+all record. Imports nothing heavy, so tools that need no torch (curve.py,
+evaluate.py) can use it."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 
@@ -13,3 +15,8 @@ DEFAULT_CACHE_DIR = CACHE / "pix2pix-cache"
 DEFAULT_RUNS = CACHE / "runs"
 DEFAULT_EVAL_DIR = CACHE / "eval"
 DEFAULT_BIN = REPO / "target" / "release" / "prot2prot"
+
+
+def sha256(path: Path) -> str:
+    """Hex sha256 of a file, as the manifest and provenance record it."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
