@@ -9,7 +9,12 @@ By default it starts the service itself once per --configs entry (the
 release binary, the bundled models), so the execution providers, precisions
 and worker x thread splits are measured in one run, side by side, with the
 ratio to the first entry; the services run at once and take turns, request
-by request, so that a slow spell of a shared machine falls on all alike:
+by request, so that a slow spell of a shared machine falls on all alike.
+Configs with different EPs disturb each other that way on a small VM: an
+OpenVINO bf16 render at 512² took 38 ms alone or beside another OpenVINO
+service, and 60-77 ms between the renders of a CPU-EP service (that one
+stopped or not), so --sequential measures one service after another, each
+alone; use it to compare EPs:
 
     scripts/bench_service.py --style chalk \\
         --configs cpu-f32,openvino-bf16,openvino-bf16:w2:t1
@@ -128,6 +133,8 @@ def main() -> None:
     ap.add_argument("--concurrency", type=int, default=4)
     ap.add_argument("--requests", type=int, default=40)
     ap.add_argument("--throughput-size", type=int, default=512)
+    ap.add_argument("--sequential", action="store_true",
+                    help="run and measure the configs one after another, each alone (compare EPs so)")
     a = ap.parse_args()
     a.sizes = [int(s) for s in a.sizes.split(",")]
     text = EXAMPLE.read_text()
@@ -137,20 +144,25 @@ def main() -> None:
         if not BIN.is_file():
             raise SystemExit(f"{BIN} missing: run `make build`")
         configs = list(dict.fromkeys(a.configs.split(",")))
-        procs, urls = [], {}
-        try:
-            for config in configs:  # all running at once, measured in turns
-                proc, urls[config] = start(config)
-                procs.append(proc)
-            results = measure(urls, a, text)
-        finally:
-            for proc in procs:
-                proc.terminate()
-                proc.wait(timeout=30)
+        groups = [[c] for c in configs] if a.sequential else [configs]
+        results = {}
+        for group in groups:
+            procs, urls = [], {}
+            try:
+                for config in group:  # a group runs at once, measured in turns
+                    proc, urls[config] = start(config)
+                    procs.append(proc)
+                results |= measure(urls, a, text)
+            finally:
+                for proc in procs:
+                    proc.terminate()
+                    proc.wait(timeout=30)
     names = list(results)
     rows = list(results[names[0]])
     width = max(len(r) for r in rows)
-    print(f"5IY4 fitted, style {a.style}, medians of {a.repeats}; throughput over {a.requests} requests")
+    order = "one after another" if a.sequential and not a.url else "in turns"
+    print(f"5IY4 fitted, style {a.style}, medians of {a.repeats}; throughput over {a.requests} requests; "
+          f"services measured {order}")
     print(f"| {'':<{width}} | " + " | ".join(names) + " |")
     print(f"|{'-' * (width + 2)}|" + "|".join("-" * (len(n) + 2) for n in names) + "|")
     for r in rows:
