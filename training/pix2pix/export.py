@@ -333,6 +333,8 @@ def _export(args, stage: list[Path]) -> int:
                             "lambda_gan": cfg.get("lambda_gan", 1.0),
                             "lambda_ssim": cfg.get("lambda_ssim", 0.0),
                             "lambda_grad": cfg.get("lambda_grad", 0.0),
+                            "lambda_rare": cfg.get("lambda_rare", 0.0),
+                            "tune_heads": cfg.get("tune_heads"),
                             "batch_size": cfg["batch_size"], "lr": cfg["lr"], "beta1": cfg["beta1"],
                             "lambda_l1": cfg["lambda_l1"], "epochs_const": cfg["epochs"],
                             "epochs_decay": cfg["epochs_decay"], "jitter": cfg["jitter"], "flips": False,

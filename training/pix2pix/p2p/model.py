@@ -16,13 +16,15 @@ from pytorch_msssim import ssim as torch_ssim
 from skimage.metrics import structural_similarity
 
 from . import data as D
-from .networks import PatchDiscriminator, build_generator, init_weights
+from .networks import PatchDiscriminator, build_generator, head_of, init_weights
+from .sketch_codes import rare_element_mask
 
 
 def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, amp: dict,
                lambda_l1: float, lambda_gan: float = 1.0, lambda_ssim: float = 0.0,
-               lambda_grad: float = 0.0) -> dict[str, float]:
-    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1 [+ SSIM] [+ gradient difference]).
+               lambda_grad: float = 0.0, lambda_rare: float = 0.0) -> dict[str, float]:
+    """One pix2pix update: D on (real, generated) pairs, then G (GAN + L1 [+ SSIM] [+ gradient difference]);
+    lambda_rare weights the L1 of rare elements' pixels up (p2p/sketch_codes.py).
 
     lambda_gan 0 trains G on L1 alone and never runs D: measured here (bf16,
     2 cores) 0.224 vs 0.268 s a step at 256², 0.62 vs 0.96 s at 512².
@@ -49,7 +51,11 @@ def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, 
             p.requires_grad_(False)
     # Generator: fool D (if any), stay close to the teacher in L1.
     opt_G.zero_grad(set_to_none=True)
-    loss_g_l1 = F.l1_loss(fake_b.float(), real_b) * lambda_l1
+    if lambda_rare > 0:
+        w = 1 + lambda_rare * rare_weight(real_a)
+        loss_g_l1 = ((fake_b.float() - real_b).abs() * w).mean() * lambda_l1
+    else:
+        loss_g_l1 = F.l1_loss(fake_b.float(), real_b) * lambda_l1
     loss_g = loss_g_l1
     if lambda_ssim > 0:
         # SSIM rewards local contrast and structure, which L1 alone averages away (blur).
@@ -71,6 +77,13 @@ def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, 
     opt_G.step()
     out["G_L1"] = loss_g_l1.item()
     return out
+
+
+def rare_weight(sketch: torch.Tensor) -> torch.Tensor:
+    """[N,1,H,W] 1.0 on the pixels of rare elements of a sketch batch (training units), else 0."""
+    u8 = ((sketch.detach().float().cpu() + 1) * 127.5 + 0.5).clamp(0, 255).to(torch.uint8)
+    mask = rare_element_mask(u8.permute(0, 2, 3, 1).numpy())
+    return torch.from_numpy(mask[:, None].astype(np.float32)).to(sketch.device)
 
 
 def gradient_difference(fake: torch.Tensor, real: torch.Tensor) -> torch.Tensor:
@@ -106,6 +119,28 @@ class Pix2Pix:
         # absent in checkpoints made before they existed
         self.lambda_ssim = getattr(args, "lambda_ssim", 0.0)
         self.lambda_grad = getattr(args, "lambda_grad", 0.0)
+        self.lambda_rare = getattr(args, "lambda_rare", 0.0)
+        tuned = getattr(args, "tune_heads", None)
+        self.tune_heads = tuple(tuned.split(",")) if tuned else None
+        if self.tune_heads:
+            self._freeze_all_but_heads(self.tune_heads)
+
+    def _freeze_all_but_heads(self, styles: tuple[str, ...]) -> None:
+        """Only the given styles' output channels of G's last convolution train: every other G
+        parameter is frozen, and a gradient hook zeroes the other styles' rows (Adam then leaves them
+        exactly as they were: zero gradients keep its moments at zero)."""
+        head, axis = head_of(self.G)
+        rows = torch.zeros(3 * len(self.styles), dtype=torch.bool)
+        for st in styles:
+            k = self.styles.index(st)
+            rows[3 * k:3 * k + 3] = True
+        for name, p in self.G.named_parameters():
+            p.requires_grad_(name in (f"{head}.weight", f"{head}.bias"))
+            if p.requires_grad:
+                shape = [1] * p.dim()
+                shape[axis if p.dim() > 1 else 0] = -1
+                keep = rows.view(shape).to(p.dtype)
+                p.register_hook(lambda g, keep=keep: g * keep.to(g.device))
 
     @property
     def n_params(self) -> int:
@@ -139,14 +174,15 @@ class Pix2Pix:
             self.sched_D.load_state_dict(ck["sched_D"])
 
     def train(self) -> None:
-        self.G.train()
+        # Tuning heads: the frozen trunk computes what the exported (eval-mode) generator computes.
+        self.G.train(not self.tune_heads)
         self.D.train()
 
     def optimize(self, real_a: torch.Tensor, real_b: torch.Tensor) -> dict[str, float]:
         """One training step on a (sketch, teacher) batch, then one step of both LR schedules: the losses."""
         losses = train_step(self.G, self.D, self.opt_G, self.opt_D, real_a.to(self.device), real_b.to(self.device),
                             self.amp, self.lambda_l1, self.lambda_gan, self.lambda_ssim,
-                            self.lambda_grad)
+                            self.lambda_grad, self.lambda_rare)
         self.sched_G.step()
         self.sched_D.step()
         return losses
@@ -173,6 +209,6 @@ class Pix2Pix:
                                                          channel_axis=-1, data_range=255)
                 if i == 0:
                     first = (a[0], b[0], fake[0])
-        self.G.train()
+        self.G.train(not self.tune_heads)
         n = len(data.val_views)
         return total / n, {s: v / n for s, v in ssim.items()}, first

@@ -122,6 +122,18 @@ def init_weights(net: nn.Module, gain: float = 0.02) -> None:
                 nn.init.zeros_(m.bias)
 
 
+def head_of(G: nn.Module) -> tuple[str, int]:
+    """The generator's last convolution (its per-style head: 3 output channels a style) and the
+    output-channel axis of its weight."""
+    last = None
+    for name, m in G.named_modules():
+        if isinstance(m, (nn.Conv2d, nn.ConvTranspose2d)):
+            last = (name, 1 if isinstance(m, nn.ConvTranspose2d) else 0)
+    if last is None:
+        raise ValueError("the generator has no convolution")
+    return last
+
+
 def build_generator(arch: dict) -> UnetGenerator:
     # An RGB output per style; arch["styles"] exists only for multi-style generators, so single-style
     # checkpoints (all the earlier ones) keep their arch dict and warm-start each other as before.

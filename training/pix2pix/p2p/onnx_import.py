@@ -30,6 +30,7 @@ import torch
 from onnx import numpy_helper
 from PIL import Image
 
+from .networks import head_of
 from .paths import sha256
 from .split_graph import HEAD as SPLIT_HEAD
 from .split_graph import STORED
@@ -37,17 +38,6 @@ from .split_graph import STORED
 
 class OnnxImportError(Exception):
     pass
-
-
-def _head_name(G: torch.nn.Module) -> tuple[str, int]:
-    """The generator's last convolution (the per-style head) and its output-channel axis."""
-    last = None
-    for name, m in G.named_modules():
-        if isinstance(m, (torch.nn.Conv2d, torch.nn.ConvTranspose2d)):
-            last = (name, 1 if isinstance(m, torch.nn.ConvTranspose2d) else 0)
-    if last is None:
-        raise OnnxImportError("the generator has no convolution")
-    return last
 
 
 def parse_spec(spec: str) -> tuple[Path, list[str]]:
@@ -110,7 +100,7 @@ def load(spec: str, G: torch.nn.Module) -> dict:
 
     manifest, ids = parse_spec(spec)
     entries = _entries(manifest, ids)
-    head, axis = _head_name(G)
+    head, axis = head_of(G)
     n_styles = G.state_dict()[f"{head}.weight"].shape[axis] // 3
     if len(entries) != n_styles:
         raise OnnxImportError(f"--init-from-onnx names {len(entries)} entries for a generator of {n_styles} "

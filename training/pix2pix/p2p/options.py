@@ -12,10 +12,10 @@ from .paths import DEFAULT_RUNS
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
 FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
-                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "epochs", "epochs_decay",
+                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "lambda_rare", "tune_heads", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
 # Their values in checkpoints written before the option existed.
-BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0}
+BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None}
 
 
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
@@ -58,6 +58,14 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--lambda-grad", type=float, default=0.0,
                    help="weight of the gradient-difference loss: L1 between the horizontal and vertical pixel "
                         "differences of the generated and teacher images (edges and fine detail)")
+    g.add_argument("--lambda-rare", type=float, default=0.0,
+                   help="extra L1 weight on the pixels of rare elements (S/Se, P, metals, halogens, alkali: "
+                        "their sketch codes); 0 = plain L1. A pixel's L1 counts 1 + this")
+    g.add_argument("--tune-heads", default=None, metavar="STYLES",
+                   help="train only these styles' rows of the generator's last convolution (their heads), the "
+                        "rest frozen and in eval mode (no dropout: the features the export computes); needs "
+                        "--init-from or --init-from-onnx. A shipped multi-style generator then keeps its "
+                        "weights file and gains or replaces a style's head (an 84 kB graph)")
     g.add_argument("--epochs", type=int, default=1000, help="epochs at constant LR")
     g.add_argument("--epochs-decay", type=int, default=1000, help="epochs of linear LR decay to zero")
     g.add_argument("--steps", type=int, default=None,
@@ -100,6 +108,16 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
         ap.error("--steps must be >= 1")
     if a.init_from is not None and a.resume:
         ap.error("--init-from starts a new run; it cannot be combined with --resume")
+    if a.tune_heads is not None:
+        try:
+            tuned = D.parse_styles(a.tune_heads)
+        except D.DataError as e:
+            ap.error(f"--tune-heads: {e}")
+        if not set(tuned) <= set(a.styles):
+            ap.error(f"--tune-heads {a.tune_heads}: not styles of this run ({a.style})")
+        a.tune_heads = ",".join(tuned)
+        if a.init_from is None and a.init_from_onnx is None and not a.resume:
+            ap.error("--tune-heads trains heads on a trained trunk: give --init-from or --init-from-onnx")
     if a.init_from_onnx is not None and (a.resume or a.init_from is not None):
         ap.error("--init-from-onnx starts a new run; it cannot be combined with --resume or --init-from")
     return a

@@ -9,6 +9,8 @@
 #   STYLE=simple_surf SIZE=512 STEPS=1500 VIEWS=600 training/pix2pix/scripts/compare_losses.sh
 #   VARIANTS="l1 l1_ssim50 l1_ssim50_grad100 l1_ssim50_gan0.1" training/pix2pix/scripts/compare_losses.sh
 #   STYLE=all VARIANTS=l1_ssim50 training/pix2pix/scripts/compare_losses.sh   # one generator for all styles
+#   INIT_ONNX=models/manifest.json:simple_surf-512 STYLE=simple_surf VARIANTS="l1_ssim50 l1_ssim50_rare10" \
+#       training/pix2pix/scripts/compare_losses.sh   # fine-tunes of the shipped generator
 #
 # Results: $OUT/<variant>/eval/report.json and contact_sheet.png (a multi-style
 # STYLE: eval-<style>/ for each), and the table $OUT/summary.md (also printed).
@@ -24,6 +26,7 @@ THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
 OUT="${OUT:-$HOME/.cache/prot2prot/compare/${STYLE//,/+}-$SIZE-$STEPS}"
 VARIANTS="${VARIANTS:-l1 l1_ssim50 l1_gan}"
+INIT_ONNX="${INIT_ONNX:-}"  # MANIFEST:ID[,ID...]: every variant starts from these shipped weights (train.py --init-from-onnx)
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 # shellcheck source=styles.sh
 source "$here/styles.sh"
@@ -32,8 +35,9 @@ eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi
 
 # The variants: train.py loss options (the rest of the recipe is train_style.sh's).
 # A variant is terms joined by "_", each a loss and its weight: l1 (always on),
-# ssimN (1 - SSIM), gradN (gradient difference), ganN (PatchGAN; "gan" alone is
-# the paper's weight 1), e.g. l1_ssim50_grad100, l1_ssim50_gan0.1.
+# ssimN (1 - SSIM), gradN (gradient difference), rareN (L1 of rare elements'
+# pixels weighted 1 + N), ganN (PatchGAN; "gan" alone is the paper's weight 1),
+# e.g. l1_ssim50_grad100, l1_ssim50_gan0.1, l1_ssim50_rare10.
 args_of() {
     local gan=0 term args=""
     IFS=_ read -ra terms <<<"$1"
@@ -42,9 +46,10 @@ args_of() {
         case "$term" in
             ssim[0-9]*) args+=" --lambda-ssim ${term#ssim}" ;;
             grad[0-9]*) args+=" --lambda-grad ${term#grad}" ;;
+            rare[0-9]*) args+=" --lambda-rare ${term#rare}" ;;
             gan) gan=1 ;;
             gan[0-9]*) gan="${term#gan}" ;;
-            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, gan, ganN)" >&2; return 1 ;;
+            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN)" >&2; return 1 ;;
         esac
     done
     echo "--lambda-gan $gan$args"
@@ -56,7 +61,8 @@ for v in $VARIANTS; do
     dir="$OUT/$v"
     if ! grep -q '"type": "done"' "$dir/log.jsonl" 2>/dev/null; then
         start=()
-        if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume); fi
+        if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume)
+        elif [ -n "$INIT_ONNX" ]; then start=(--init-from-onnx "$INIT_ONNX"); fi
         echo "== $v: $STEPS steps at $SIZE² ($args)"
         # shellcheck disable=SC2086
         "$py" "$top/train.py" --style "$STYLE" --size "$SIZE" --steps "$STEPS" --max-views "$VIEWS" --bf16 \
