@@ -225,6 +225,10 @@ def _export(args, stage: list[Path]) -> int:
     if multi and "{style}" not in template:
         raise ExportError(f"a generator of {len(styles)} styles needs --id with '{{style}}' in it, got {template!r}")
     ids = {st: template.format(style=st) for st in styles}
+    # A --tune-heads run changed only those styles' heads: only their entries and graphs are written,
+    # and the trunk's weights file and the golden input must come out as the ones already there.
+    tuned = cfg.get("tune_heads")
+    write = [st for st in styles if not tuned or st in tuned.split(",")]
     outputs = {st: st if multi else "render" for st in styles}
     stem = template.format(style="all") if multi else ids[styles[0]]
     sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else [size]
@@ -250,7 +254,13 @@ def _export(args, stage: list[Path]) -> int:
     # with it G's, afterwards: the wrapper must be in eval mode too.)
     net.eval()
 
-    golden, golden_src = pick_golden(ck, args)
+    shared_golden = final_dir / gin_path.name
+    if tuned and args.golden_sketch is None and shared_golden.is_file():
+        # The other styles' entries check against this input: the tuned heads join them on it.
+        golden = np.asarray(Image.open(shared_golden).convert("RGB"))
+        golden_src = f"{shared_golden.name}, the golden input of the entries whose trunk it shares"
+    else:
+        golden, golden_src = pick_golden(ck, args)
     Image.fromarray(golden).save(gin_path)
     # Re-read the PNG so the tensor is exactly what the Rust loader will build.
     x = D.to_tensor_np(np.asarray(Image.open(gin_path).convert("RGB")))
@@ -345,6 +355,22 @@ def _export(args, stage: list[Path]) -> int:
         "golden_source": golden_src,
     }
 
+    if tuned:
+        for st, y in zip(styles, ys):
+            shipped = final_dir / gout_paths[st].name
+            if st not in write and (not shipped.is_file() or not np.array_equal(np.load(shipped), y)):
+                raise ExportError(f"--tune-heads {tuned}: the {st} output is not the one {shipped.name} in "
+                                  f"{final_dir} holds; export a --tune-heads run beside the models it started from")
+        keep_out = {files[st].name for st in styles if st not in write} | \
+                   {gout_paths[st].name for st in styles if st not in write}
+        for p in sorted(out_dir.iterdir()):
+            if p.name in keep_out:
+                p.unlink()
+            elif p.suffix in (".weights", ".png") and (final_dir / p.name).is_file() \
+                    and (final_dir / p.name).read_bytes() != p.read_bytes():
+                raise ExportError(f"--tune-heads {tuned}: {p.name} differs from the one in {final_dir}; the other "
+                                  f"styles' entries name it, so it must stay as it is (a different trunk or "
+                                  f"golden input: pass --golden-sketch {final_dir / p.name})")
     if args.manifest.is_file():
         manifest = json.loads(args.manifest.read_text())
         if manifest.get("format") != MANIFEST_FORMAT or manifest.get("version") != 1:
@@ -354,7 +380,7 @@ def _export(args, stage: list[Path]) -> int:
     if args.scale_step and (args.scale_step % multiple or args.scale_min_ssim is None):
         raise ExportError(f"--scale-step must be a multiple of {multiple}, with --scale-min-ssim")
     models = manifest.setdefault("models", [])
-    for st in styles:
+    for st in write:
         entry = {
             "id": ids[st],
             "style": st,
@@ -382,15 +408,18 @@ def _export(args, stage: list[Path]) -> int:
         else:
             models.append(entry)
         print(f"{'updated' if old else 'added'} {ids[st]!r} (output {outputs[st]!r}) in {args.manifest}")
+    if tuned:
+        print(f"kept the entries and graphs of {', '.join(ids[st] for st in styles if st not in write)} "
+              f"(--tune-heads {tuned}: their weights did not change)")
     for p in sorted(out_dir.iterdir()):  # every check passed: into place, then the manifest names them
         p.replace(final_dir / p.name)
     tmp = args.manifest.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(manifest, indent=2) + "\n")
     tmp.replace(args.manifest)
-    written = [final_dir / p.name for p in sorted(set(files.values()))]
+    written = [final_dir / p.name for p in sorted({files[st] for st in write})]
     written += [final_dir / external["file"]] if external else []
     print(f"wrote {', '.join(f'{p.name} ({p.stat().st_size / 1e6:.1f} MB)' for p in written)} ({weights}), "
-          f"{gin_path.name}, {', '.join(p.name for p in gout_paths.values())}")
+          f"{gin_path.name}, {', '.join(gout_paths[st].name for st in write)}")
     stale = unreferenced(args.manifest.parent, manifest)
     if stale:
         # e.g. the per-style files a shared generator replaces: they would ride along in git and the image.

@@ -2,7 +2,8 @@
 # End-to-end smoke test of training/pix2pix on a tiny dataset built from
 # training/samples (never a product model): train, interrupt + resume (checked
 # bit-identical to an uninterrupted run), export, Rust `verify` and `render`,
-# evaluate, a generator for all styles (a graph per style, the weights shared), and step timings. Everything goes under $SMOKE (default
+# evaluate, a generator for all styles (a graph per style, the weights shared), a head tuned on
+# its frozen trunk, and step timings. Everything goes under $SMOKE (default
 # /tmp/p2p-smoke); nothing is written to models/. Takes ~10 min on 2 busy cores.
 #
 #   training/pix2pix/scripts/smoke_test.sh            # all
@@ -80,6 +81,21 @@ echo "== a new run from the exported models alone (--init-from-onnx; it checks t
 run train.py --style all --size 256 "${common[@]}" --run-dir "$S/runs/all-from-onnx" --bf16 --max-steps 2 \
     --init-from-onnx "$S/models-all/manifest.json:simple_surf-256-all,chalk-256-all,chalk_shadow-256-all" 2>/dev/null
 grep -q '"step": 10' "$S/runs/all-from-onnx/init_from.json"
+
+echo "== one style's head tuned on the frozen trunk (--tune-heads, with --lambda-rare): only its graph changes"
+rm -rf "$S/models-tuned"; cp -r "$S/models-all" "$S/models-tuned"
+run train.py --style all --size 256 "${common[@]}" --run-dir "$S/runs/all-heads" --bf16 --max-steps 3 \
+    --lambda-ssim 50 --lambda-gan 0 --lambda-rare 10 --tune-heads chalk_shadow \
+    --init-from-onnx "$S/models-tuned/manifest.json:simple_surf-256-all,chalk-256-all,chalk_shadow-256-all" 2>/dev/null
+run export.py --checkpoint "$S/runs/all-heads" --manifest "$S/models-tuned/manifest.json" --id "{style}-256-all" \
+    --fp16-weights 2>/dev/null
+for f in all-256-all.weights all-256-all.golden-in.png simple_surf-256-all.onnx chalk-256-all.golden-out.npy; do
+    cmp "$S/models-all/$f" "$S/models-tuned/$f"
+done
+if cmp -s "$S/models-all/chalk_shadow-256-all.onnx" "$S/models-tuned/chalk_shadow-256-all.onnx"; then
+    echo "error: the tuned head's graph did not change" >&2; exit 1
+fi
+"$bin" verify --models "$S/models-tuned"
 
 echo "== evaluate"
 run evaluate.py --manifest "$S/models/manifest.json" --id chalk-256 "${common[@]}" --out-dir "$S/eval" \
