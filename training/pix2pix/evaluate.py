@@ -110,6 +110,10 @@ def summary(rows: list[dict]) -> dict:
         out["blotch_views"] = sum(r.get("largest_blotch", 0) > F.BLOTCH_FRACTION for r in rows)
     if any("largest_phantom" in r for r in rows):
         out["phantom_views"] = sum(r.get("largest_phantom", 0) > F.PHANTOM_FRACTION for r in rows)
+    shadows = [r["shadow_darkness"] for r in rows if r.get("shadow_darkness")]
+    if shadows:
+        out["shadow_ratio"] = round(sum(m for m, _ in shadows) / sum(t for _, t in shadows), 3)
+        out["shadow_views"] = len(shadows)
     sums: dict[str, list[float]] = {}
     for r in rows:
         for g, (total, n) in r.get("element_error", {}).items():
@@ -237,6 +241,8 @@ def main(argv=None) -> int:
                     "checkerboard_ratio": None if checker is None else round(checker, 4),
                     "largest_blotch": round(F.largest_blotch(out, teacher), 5),
                     "largest_phantom": round(F.largest_phantom(out, teacher, sketch), 5),
+                    "shadow_darkness": (None if (sd := F.shadow_darkness(out, teacher, sketch)) is None
+                                        else [round(sd[0], 2), round(sd[1], 2)]),
                     "element_error": {g: [round(sum(e), 2), len(e)] for g, e in errs.items()},
                 })
             if other is not None:
@@ -310,10 +316,10 @@ def main(argv=None) -> int:
           f"PSNR {quality['psnr_db']:.2f} dB; " + ", ".join(
               f"{k} {v['ssim']:.3f}/{v['psnr_db']:.1f} (n={v['n']})" for k, v in quality["by_distance"].items() if v["n"]))
     if args.fidelity:
-        print("  sharpness ratio {}, checkerboard ratio {}, blotch views {}, phantom views {}; colour error at atom "
-              "centres: {}".format(
+        print("  sharpness ratio {}, checkerboard ratio {}, blotch views {}, phantom views {}, shadow ratio {} "
+              "({} views); colour error at atom centres: {}".format(
             quality.get("sharpness_ratio"), quality.get("checkerboard_ratio"), quality.get("blotch_views"),
-            quality.get("phantom_views"),
+            quality.get("phantom_views"), quality.get("shadow_ratio"), quality.get("shadow_views", 0),
             ", ".join(f"{g} {e['mean']} (n={e['atoms']})" for g, e in quality.get("element_colour_error", {}).items())))
     print(f"wrote {out_dir / 'report.json'}, {out_dir / 'contact_sheet.png'} and {out_dir / 'worst_views.png'}")
 

@@ -13,6 +13,11 @@
   PHANTOM_LEVELS, as a fraction of the image: shadows or smudges drawn in
   the wrong place (round 3's shared chalk_shadow output drew one at a fixed
   place near the top right), which SSIM barely sees;
+- shadow ratio: where the teacher draws a shadow on the background (more
+  than SHADOW_LEVELS below white, at least SHADOW_MARGIN_PX from every atom,
+  in views where that covers at least SHADOW_MIN_FRACTION of the image),
+  how dark the model is there against the teacher: chalk_shadow's ground
+  shadow, which SSIM barely sees (a model that leaves it out scored higher);
 - checkerboard ratio: spectral power at the half and quarter sampling
   frequencies (where up-sampling artefacts sit), model over teacher.
 """
@@ -27,6 +32,9 @@ BLOTCH_FRACTION = 0.005
 PHANTOM_LEVELS = 25
 PHANTOM_MARGIN_PX = 12
 PHANTOM_FRACTION = 0.003  # a view counts as one with a phantom above this
+SHADOW_LEVELS = 20
+SHADOW_MARGIN_PX = 4
+SHADOW_MIN_FRACTION = 0.001
 METALS = {"LI", "NA", "K", "MG", "CA", "MN", "FE", "CO", "NI", "CU", "ZN", "CD", "HG", "SR", "BA", "MO", "W", "PT", "AU"}
 ELEMENT_GROUPS = ("C", "N", "O", "S", "P", "H", "metal")
 
@@ -62,6 +70,17 @@ def largest_phantom(model: np.ndarray, teacher: np.ndarray, sketch: np.ndarray) 
     if n == 0:
         return 0.0
     return float(np.bincount(labels.ravel())[1:].max() / dark.size)
+
+
+def shadow_darkness(model: np.ndarray, teacher: np.ndarray, sketch: np.ndarray) -> tuple[float, float] | None:
+    """Mean darkness (255 - luma) of model and teacher over the teacher's background shadow; None
+    where the view has too little of it."""
+    away = ~ndimage.binary_dilation(sketch.max(-1) > 0, iterations=SHADOW_MARGIN_PX)
+    t = luma(teacher)
+    shadow = away & (t < 255 - SHADOW_LEVELS)
+    if shadow.mean() < SHADOW_MIN_FRACTION:
+        return None
+    return float((255 - luma(model)[shadow]).mean()), float((255 - t[shadow]).mean())
 
 
 def _band_power(img: np.ndarray) -> float:
