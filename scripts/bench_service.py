@@ -12,9 +12,10 @@ ratio to the first entry; the services run at once and take turns, request
 by request, so that a slow spell of a shared machine falls on all alike.
 Configs with different EPs disturb each other that way on a small VM: an
 OpenVINO bf16 render at 512² took 38 ms alone or beside another OpenVINO
-service, and 60-77 ms between the renders of a CPU-EP service (that one
-stopped or not), so --sequential measures one service after another, each
-alone; use it to compare EPs:
+service, and 60-77 ms between the renders of a CPU-EP service (even with
+that service's process stopped while the OpenVINO one rendered), so
+--sequential measures one service after another, each alone; use it to
+compare EPs:
 
     scripts/bench_service.py --style chalk \\
         --configs cpu-f32,openvino-bf16,openvino-bf16:w2:t1

@@ -256,12 +256,14 @@ def _export(args, stage: list[Path]) -> int:
 
     shared_golden = final_dir / gin_path.name
     if tuned and args.golden_sketch is None and shared_golden.is_file():
-        # The other styles' entries check against this input: the tuned heads join them on it.
-        golden = np.asarray(Image.open(shared_golden).convert("RGB"))
+        # The other styles' entries check against this input: the tuned heads join them on it (copied,
+        # not re-encoded, so it stays the same bytes whatever Pillow writes).
+        shutil.copyfile(shared_golden, gin_path)
+        golden = np.asarray(Image.open(gin_path).convert("RGB"))
         golden_src = f"{shared_golden.name}, the golden input of the entries whose trunk it shares"
     else:
         golden, golden_src = pick_golden(ck, args)
-    Image.fromarray(golden).save(gin_path)
+        Image.fromarray(golden).save(gin_path)
     # Re-read the PNG so the tensor is exactly what the Rust loader will build.
     x = D.to_tensor_np(np.asarray(Image.open(gin_path).convert("RGB")))
 
@@ -356,21 +358,12 @@ def _export(args, stage: list[Path]) -> int:
     }
 
     if tuned:
-        for st, y in zip(styles, ys):
-            shipped = final_dir / gout_paths[st].name
-            if st not in write and (not shipped.is_file() or not np.array_equal(np.load(shipped), y)):
-                raise ExportError(f"--tune-heads {tuned}: the {st} output is not the one {shipped.name} in "
-                                  f"{final_dir} holds; export a --tune-heads run beside the models it started from")
-        keep_out = {files[st].name for st in styles if st not in write} | \
-                   {gout_paths[st].name for st in styles if st not in write}
-        for p in sorted(out_dir.iterdir()):
-            if p.name in keep_out:
-                p.unlink()
-            elif p.suffix in (".weights", ".png") and (final_dir / p.name).is_file() \
-                    and (final_dir / p.name).read_bytes() != p.read_bytes():
-                raise ExportError(f"--tune-heads {tuned}: {p.name} differs from the one in {final_dir}; the other "
-                                  f"styles' entries name it, so it must stay as it is (a different trunk or "
-                                  f"golden input: pass --golden-sketch {final_dir / p.name})")
+        _check_tuned_export(tuned, final_dir, args.manifest, external, gin_path,
+                            {st: (ids[st], gout_paths[st].name, y) for st, y in zip(styles, ys) if st not in write})
+        for st in styles:
+            if st not in write:  # their graphs and golden outputs stay as shipped
+                files[st].unlink()
+                gout_paths[st].unlink()
     if args.manifest.is_file():
         manifest = json.loads(args.manifest.read_text())
         if manifest.get("format") != MANIFEST_FORMAT or manifest.get("version") != 1:
@@ -417,7 +410,7 @@ def _export(args, stage: list[Path]) -> int:
     tmp.write_text(json.dumps(manifest, indent=2) + "\n")
     tmp.replace(args.manifest)
     written = [final_dir / p.name for p in sorted({files[st] for st in write})]
-    written += [final_dir / external["file"]] if external else []
+    written += [final_dir / external["file"]] if external and not tuned else []
     print(f"wrote {', '.join(f'{p.name} ({p.stat().st_size / 1e6:.1f} MB)' for p in written)} ({weights}), "
           f"{gin_path.name}, {', '.join(gout_paths[st].name for st in write)}")
     stale = unreferenced(args.manifest.parent, manifest)
@@ -425,6 +418,34 @@ def _export(args, stage: list[Path]) -> int:
         # e.g. the per-style files a shared generator replaces: they would ride along in git and the image.
         print(f"note: no manifest entry uses {', '.join(stale)} any more; remove them (git rm)")
     return 0
+
+
+def _check_tuned_export(tuned: str, final_dir: Path, manifest_path: Path, external: dict | None, gin_path: Path,
+                        kept: dict[str, tuple[str, str, np.ndarray]]) -> None:
+    """A --tune-heads export joins the models it started from: their weights file and golden input
+    must come out unchanged, and each kept style's output must still be its golden output."""
+    what = f"--tune-heads {tuned}"
+    if external is None:
+        raise ExportError(f"{what}: a single-style generator; tuned heads join a multi-style export")
+    weights = final_dir / external["file"]
+    if weights.is_file() and sha256(weights) != external["sha256"]:
+        raise ExportError(f"{what}: the trunk's weights come out different from {weights}: start the run from "
+                          f"these models (--init-from-onnx) and export with the same --fp16-weights")
+    shipped_in = final_dir / gin_path.name
+    if shipped_in.is_file() and shipped_in.read_bytes() != gin_path.read_bytes():
+        raise ExportError(f"{what}: the golden input differs from {shipped_in}, which the other entries check "
+                          f"against (drop --golden-sketch)")
+    entries = {m.get("id"): m for m in (json.loads(manifest_path.read_text()).get("models", [])
+                                        if manifest_path.is_file() else [])}
+    for st, (mid, gout, y) in kept.items():
+        shipped, entry = final_dir / gout, entries.get(mid)
+        if entry is None or not shipped.is_file():
+            raise ExportError(f"{what}: no entry {mid!r} with {gout} in {manifest_path} (the models the run "
+                              f"started from, and the same --id)")
+        diff = float(np.abs(np.load(shipped) - y).max())
+        if diff > entry["golden"]["tolerance"]:
+            raise ExportError(f"{what}: the {st} output differs from {gout} by {diff:.2e} (> its tolerance "
+                              f"{entry['golden']['tolerance']}): these are not the models the run started from")
 
 
 def unreferenced(models_dir: Path, manifest: dict) -> list[str]:

@@ -5,7 +5,8 @@ sys.path.
 
     paths       default locations (repository, dataset, caches, runs); no heavy imports
     data        dataset reader, size conversion, .npy cache, tensor conversions (as in Rust)
-    networks    U-Net generator, 70x70 PatchGAN, weight init
+    networks    U-Net generator, 70x70 PatchGAN, weight init, the per-style head
+    sketch_codes  the sketch's rare-element codes, as a pixel mask (numpy only)
     sessions    onnxruntime sessions as the Rust loader makes them (cpu, openvino-f32/-bf16)
     bf16        a model's bf16 (OpenVINO) reference tolerance
     options     train.py's command line

@@ -100,7 +100,10 @@ def load(spec: str, G: torch.nn.Module) -> dict:
 
     manifest, ids = parse_spec(spec)
     entries = _entries(manifest, ids)
-    head, axis = head_of(G)
+    try:
+        head, axis = head_of(G)
+    except ValueError as e:
+        raise OnnxImportError(str(e)) from e
     n_styles = G.state_dict()[f"{head}.weight"].shape[axis] // 3
     if len(entries) != n_styles:
         raise OnnxImportError(f"--init-from-onnx names {len(entries)} entries for a generator of {n_styles} "

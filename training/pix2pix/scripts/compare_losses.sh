@@ -24,9 +24,10 @@ STEPS="${STEPS:-3000}"
 VIEWS="${VIEWS:-300}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
-OUT="${OUT:-$HOME/.cache/prot2prot/compare/${STYLE//,/+}-$SIZE-$STEPS}"
 VARIANTS="${VARIANTS:-l1 l1_ssim50 l1_gan}"
 INIT_ONNX="${INIT_ONNX:-}"  # MANIFEST:ID[,ID...]: every variant starts from these shipped weights (train.py --init-from-onnx)
+# Fine-tunes go to a folder of their own, so they never resume (or report) a from-scratch run.
+OUT="${OUT:-$HOME/.cache/prot2prot/compare/${STYLE//,/+}-$SIZE-$STEPS${INIT_ONNX:+-from-onnx}}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 # shellcheck source=styles.sh
 source "$here/styles.sh"
