@@ -148,6 +148,15 @@ class Pix2Pix:
         return sum(p.numel() for p in self.G.parameters())
 
     @property
+    def n_trained(self) -> int:
+        """Generator parameters this run changes (--tune-heads: the tuned styles' head rows only)."""
+        if not self.tune_heads:
+            return self.n_params
+        head, _ = head_of(self.G)
+        m = self.G.get_submodule(head)
+        return (m.weight.numel() + m.bias.numel()) * len(self.tune_heads) // len(self.styles)
+
+    @property
     def lr(self) -> float:
         return self.opt_G.param_groups[0]["lr"]
 

@@ -130,13 +130,14 @@ class TrainRun:
         total_steps = const_steps + decay_steps
         self.end_step = min(total_steps, args.max_steps) if args.max_steps is not None else total_steps
 
-        self.log.info("style %s, size %d, %d training views (%d steps/epoch), %d validation views; G %.2fM params, "
+        trained = "" if model.n_trained == model.n_params else f" ({model.n_trained:,} trained: --tune-heads)"
+        self.log.info("style %s, size %d, %d training views (%d steps/epoch), %d validation views; G %.2fM params%s, "
                       "device %s, bf16 %s, threads %d; steps %d -> %d of %d",
-                      args.style, args.size, data.n, spe, len(data.val_views), model.n_params / 1e6, self.device,
-                      args.bf16, torch.get_num_threads(), self.start_step, self.end_step, total_steps)
+                      args.style, args.size, data.n, spe, len(data.val_views), model.n_params / 1e6, trained,
+                      self.device, args.bf16, torch.get_num_threads(), self.start_step, self.end_step, total_steps)
         self.jlog.write(type="start", step=self.start_step, end_step=self.end_step, total_steps=total_steps,
                         data=data.info, device=str(self.device), bf16=args.bf16, threads=torch.get_num_threads(),
-                        g_params=model.n_params)
+                        g_params=model.n_params, g_params_trained=model.n_trained)
         model.train()
         self.steps = StepLog(self.log, self.jlog, self.start_step, self.end_step, spe, args.log_every)
 
