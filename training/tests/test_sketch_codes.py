@@ -10,7 +10,7 @@ import subprocess
 import numpy as np
 from PIL import Image
 
-from p2p.sketch_codes import RARE_CODES, rare_code_match, rare_element_mask  # training/pix2pix, on the path by pytest.ini
+from p2p.sketch_codes import METALS, RARE_CODES, rare_code_match, rare_element_mask  # training/pix2pix, on the path by pytest.ini
 
 COMMON = ["C", "N", "O", "H"]
 RARE = ["S", "SE", "P", "ZN", "FE", "MG", "CU", "CL", "F", "BR", "NA", "K", "I"]
@@ -54,3 +54,17 @@ def test_mask_leaves_out_anti_aliased_edges(tmp_path, sketch_bin):
     assert not rare_element_mask(rgb).any()
     # Batches ([N, H, W, 3]) give one mask per image.
     assert rare_element_mask(np.stack([rgb, rgb])).shape == (2, SIZE, SIZE)
+
+
+def test_colour_error_metals_are_the_ones_the_sketch_codes(tmp_path, sketch_bin):
+    # METALS (evaluate.py's "metal" colour error) must hold exactly the metals drawn
+    # with a code of their own, not carbon's.
+    others = ["CA", "CD", "HG", "LI", "SR", "MO"]  # drawn with carbon's code
+    rgb, scene = _sketch(tmp_path, sketch_bin, ["C"] + sorted(METALS) + others)
+    a, f, c = scene["atoms"], scene["focal_px"], SIZE / 2
+    codes = {el: tuple(int(k) for k in rgb[int(y / z * f + c), int(x / z * f + c), :2])
+             for x, y, z, el in zip(a["x"], a["y"], a["z"], a["element"])}
+    for el in METALS:
+        assert codes[el] != codes["C"], f"{el} is drawn with carbon's code but counts as a metal"
+    for el in others:
+        assert codes[el] == codes["C"], f"{el} has a code of its own: add it to sketch_codes.METALS"

@@ -27,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from .sketch_codes import METALS
+
 BLOTCH_LEVELS = 60
 BLOTCH_FRACTION = 0.005
 PHANTOM_LEVELS = 25
@@ -35,7 +37,6 @@ PHANTOM_FRACTION = 0.003  # a view counts as one with a phantom above this
 SHADOW_LEVELS = 20
 SHADOW_MARGIN_PX = 4
 SHADOW_MIN_FRACTION = 0.001
-METALS = {"LI", "NA", "K", "MG", "CA", "MN", "FE", "CO", "NI", "CU", "ZN", "CD", "HG", "SR", "BA", "MO", "W", "PT", "AU"}
 ELEMENT_GROUPS = ("C", "N", "O", "S", "P", "H", "metal")
 
 
