@@ -11,6 +11,7 @@
 #   STYLE=all VARIANTS=l1_ssim50 training/pix2pix/scripts/compare_losses.sh   # one generator for all styles
 #   INIT_ONNX=models/manifest.json:simple_surf-512 STYLE=simple_surf VARIANTS="l1_ssim50 l1_ssim50_rare10" \
 #       training/pix2pix/scripts/compare_losses.sh   # fine-tunes of the shipped generator
+#   TRAIN_ARGS="--lr 1e-4" ...                      # train.py options common to every variant
 #
 # Results: $OUT/<variant>/eval/report.json and contact_sheet.png (a multi-style
 # STYLE: eval-<style>/ for each), and the table $OUT/summary.md (also printed).
@@ -25,6 +26,7 @@ VIEWS="${VIEWS:-300}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
 VARIANTS="${VARIANTS:-l1 l1_ssim50 l1_gan}"
+TRAIN_ARGS="${TRAIN_ARGS:-}"
 INIT_ONNX="${INIT_ONNX:-}"  # MANIFEST:ID[,ID...]: every variant starts from these shipped weights (train.py --init-from-onnx)
 # Fine-tunes go to a folder of their own, so they never resume (or report) a from-scratch run.
 OUT="${OUT:-$HOME/.cache/prot2prot/compare/${STYLE//,/+}-$SIZE-$STEPS${INIT_ONNX:+-from-onnx}}"
@@ -38,7 +40,9 @@ eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi
 # A variant is terms joined by "_", each a loss and its weight: l1 (always on),
 # ssimN (1 - SSIM), gradN (gradient difference), rareN (L1 of rare elements'
 # pixels weighted 1 + N), ganN (PatchGAN; "gan" alone is the paper's weight 1),
-# e.g. l1_ssim50_grad100, l1_ssim50_gan0.1, l1_ssim50_rare10.
+# and nodrop (no dropout in the generator's inner decoder blocks: the trained
+# network is then the served one), e.g. l1_ssim50_grad100, l1_ssim50_gan0.1,
+# l1_ssim50_rare10, l1_ssim50_nodrop.
 args_of() {
     local gan=0 term args=""
     IFS=_ read -ra terms <<<"$1"
@@ -48,9 +52,10 @@ args_of() {
             ssim[0-9]*) args+=" --lambda-ssim ${term#ssim}" ;;
             grad[0-9]*) args+=" --lambda-grad ${term#grad}" ;;
             rare[0-9]*) args+=" --lambda-rare ${term#rare}" ;;
+            nodrop) args+=" --no-dropout" ;;
             gan) gan=1 ;;
             gan[0-9]*) gan="${term#gan}" ;;
-            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN)" >&2; return 1 ;;
+            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop)" >&2; return 1 ;;
         esac
     done
     echo "--lambda-gan $gan$args"
@@ -67,7 +72,7 @@ for v in $VARIANTS; do
         echo "== $v: $STEPS steps at $SIZE² ($args)"
         # shellcheck disable=SC2086
         "$py" "$top/train.py" --style "$STYLE" --size "$SIZE" --steps "$STEPS" --max-views "$VIEWS" --bf16 \
-            --device "$DEVICE" --threads "$THREADS" --run-dir "$dir" --val-every 1000000 $args "${start[@]}"
+            --device "$DEVICE" --threads "$THREADS" --run-dir "$dir" --val-every 1000000 $args $TRAIN_ARGS "${start[@]}"
     fi
     template="$([ -n "$multi" ] && echo '{style}' || echo "$STYLE")-$SIZE-$v"
     for st in $styles; do

@@ -19,7 +19,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 top="$(cd "$here/.." && pwd)"  # training/pix2pix
 repo="$(cd "$top/../.." && pwd)"
 py="$top/.venv/bin/python"
-style="${1:?usage: export_style.sh STYLE (simple_surf, chalk, chalk_shadow, or all)}"
+style="${1:?usage: export_style.sh STYLE (simple_surf, chalk, chalk_shadow, a comma-separated list, or all)}"
 RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
 MODELS="${MODELS:-$repo/models}"
 DATA="${PROT2PROT_DATASET:-$HOME/.cache/prot2prot/dataset}"
@@ -30,7 +30,7 @@ SCALE_MIN_SSIM="${SCALE_MIN_SSIM:-0.87}"
 source "$here/styles.sh"
 read_styles "$style"
 template=$([ -n "$multi" ] && echo "{style}-512" || echo "$style-512")
-run_dir="$RUNS/$style-512"  # as train_style.sh names it
+run_dir="$RUNS/${style//,/+}-512"  # as train_style.sh names it
 
 "$py" "$top/export.py" --checkpoint "$run_dir" --manifest "$MODELS/manifest.json" --id "$template" \
     --sizes 512,1024 --fp16-weights --scale-step 256 --scale-min-ssim "$SCALE_MIN_SSIM"

@@ -13,7 +13,10 @@
 #
 # INIT_RUNS: each stage warm-starts from $INIT_RUNS/<style>-<size> instead of
 # stage 2 from stage 1; the manifest's provenance keeps the whole chain.
-# STAGES="512" runs only that stage (default "256 512").
+# INIT_ONNX=MANIFEST:ID[,ID...]: fine-tune shipped generators instead (train.py
+# --init-from-onnx, an entry per style); only the 512² stage runs, e.g.
+#   INIT_ONNX=models/manifest.json:simple_surf-512,chalk-512 training/pix2pix/scripts/train_style.sh simple_surf,chalk
+# STAGES="512" runs only that stage (default "256 512"; "512" with INIT_ONNX).
 #
 # Defaults: L1 + 50 x (1 - SSIM) (LAMBDA_SSIM; it beat L1 alone and L1 + PatchGAN at
 # equal steps, README.md "Loss comparison"), no GAN at 256² and a weak one (LAMBDA_GAN_512 0.1) at 512²
@@ -32,7 +35,9 @@ RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
 INIT_RUNS="${INIT_RUNS:-}"
-STAGES="${STAGES:-256 512}"
+INIT_ONNX="${INIT_ONNX:-}"
+[ -z "$INIT_RUNS" ] || [ -z "$INIT_ONNX" ] || { echo "error: set INIT_RUNS or INIT_ONNX, not both" >&2; exit 1; }
+STAGES="${STAGES:-$([ -n "$INIT_ONNX" ] && echo 512 || echo "256 512")}"
 LAMBDA_SSIM="${LAMBDA_SSIM:-50}"
 LAMBDA_GAN_512="${LAMBDA_GAN_512:-0.1}"  # a weak PatchGAN in the last stage only (0 = none)
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
@@ -47,7 +52,7 @@ STEPS_512="${STEPS_512:-$((1500 * n_styles))}"
 
 stage() {
     local size="$1" steps="$2"; shift 2
-    local dir="$RUNS/$style-$size"
+    local dir="$RUNS/${style//,/+}-$size"  # a list of styles: simple_surf+chalk-512
     [[ " $STAGES " == *" $size "* ]] || return 0
     if grep -q '"type": "done"' "$dir/log.jsonl" 2>/dev/null; then
         echo "== $style $size²: finished earlier ($dir)"
@@ -62,11 +67,14 @@ stage() {
         --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
 }
 
-if [ -n "$INIT_RUNS" ]; then
-    stage 256 "$STEPS_256" --init-from "$INIT_RUNS/$style-256"
-    stage 512 "$STEPS_512" --init-from "$INIT_RUNS/$style-512"
+if [ -n "$INIT_ONNX" ]; then
+    [ "$STAGES" = 512 ] || { echo "error: INIT_ONNX fine-tunes the 512² stage only (STAGES=512)" >&2; exit 1; }
+    stage 512 "$STEPS_512" --init-from-onnx "$INIT_ONNX"
+elif [ -n "$INIT_RUNS" ]; then
+    stage 256 "$STEPS_256" --init-from "$INIT_RUNS/${style//,/+}-256"
+    stage 512 "$STEPS_512" --init-from "$INIT_RUNS/${style//,/+}-512"
 else
     stage 256 "$STEPS_256"
-    stage 512 "$STEPS_512" --init-from "$RUNS/$style-256"
+    stage 512 "$STEPS_512" --init-from "$RUNS/${style//,/+}-256"
 fi
 echo "== $style trained: export with training/pix2pix/scripts/export_style.sh $style"
