@@ -40,9 +40,10 @@ eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi
 # A variant is terms joined by "_", each a loss and its weight: l1 (always on),
 # ssimN (1 - SSIM), gradN (gradient difference), rareN (L1 of rare elements'
 # pixels weighted 1 + N), ganN (PatchGAN; "gan" alone is the paper's weight 1),
-# and nodrop (no dropout in the generator's inner decoder blocks: the trained
-# network is then the served one), e.g. l1_ssim50_grad100, l1_ssim50_gan0.1,
-# l1_ssim50_rare10, l1_ssim50_nodrop.
+# nodrop (no dropout in the generator's inner decoder blocks: the trained
+# network is then the served one) and nojitter (no resize-and-crop jitter: the
+# targets keep the teacher's pixels), e.g. l1_ssim50_grad100, l1_ssim50_gan0.1,
+# l1_ssim50_rare10, l1_ssim50_nodrop, l1_ssim50_nojitter.
 args_of() {
     local gan=0 term args=""
     IFS=_ read -ra terms <<<"$1"
@@ -53,9 +54,10 @@ args_of() {
             grad[0-9]*) args+=" --lambda-grad ${term#grad}" ;;
             rare[0-9]*) args+=" --lambda-rare ${term#rare}" ;;
             nodrop) args+=" --no-dropout" ;;
+            nojitter) args+=" --jitter 1" ;;
             gan) gan=1 ;;
             gan[0-9]*) gan="${term#gan}" ;;
-            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop)" >&2; return 1 ;;
+            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop, nojitter)" >&2; return 1 ;;
         esac
     done
     echo "--lambda-gan $gan$args"

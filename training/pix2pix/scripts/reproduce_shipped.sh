@@ -23,6 +23,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="${ROOT:-$HOME/.cache/prot2prot/repro}"
 
+export JITTER=1.1171875  # the shipped models were trained with pix2pix's jitter (286/256)
 RUNS="$ROOT/runs" STAGES=256 THREADS=1 "$here/train_style.sh" all --views 0-618,620-848
 RUNS="$ROOT/runs" STAGES=512 THREADS=2 "$here/train_style.sh" all --views 0-618,620-1089
 RUNS="$ROOT/runs" "$here/export_style.sh" all

@@ -21,7 +21,9 @@
 # Defaults: L1 + 50 x (1 - SSIM) (LAMBDA_SSIM; it beat L1 alone and L1 + PatchGAN at
 # equal steps, README.md "Loss comparison"), no GAN at 256² and a weak one (LAMBDA_GAN_512 0.1) at 512²
 # (sharper at equal SSIM, README.md "Loss comparison"), bf16 autocast,
-# batch 1. The shipped round-2 models were L1 only: reproduce_shipped.sh sets LAMBDA_SSIM=0 LAMBDA_GAN_512=0.
+# batch 1, no resize-and-crop jitter (JITTER 1: the targets keep the teacher's pixels; README.md
+# "Jitter"). The shipped models were trained with pix2pix's jitter (286/256) and round 2 on L1
+# only: reproduce_shipped.sh sets JITTER=1.1171875, and LAMBDA_SSIM=0 LAMBDA_GAN_512=0 for round 2.
 # STYLE "all" trains one generator for the three styles (an output per style),
 # with 3x the steps (18000 + 4500).
 set -euo pipefail
@@ -40,6 +42,7 @@ INIT_ONNX="${INIT_ONNX:-}"
 STAGES="${STAGES:-$([ -n "$INIT_ONNX" ] && echo 512 || echo "256 512")}"
 LAMBDA_SSIM="${LAMBDA_SSIM:-50}"
 LAMBDA_GAN_512="${LAMBDA_GAN_512:-0.1}"  # a weak PatchGAN in the last stage only (0 = none)
+JITTER="${JITTER:-1}"  # train.py --jitter: resize factor before the random crop (1 = off)
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 # shellcheck source=styles.sh
 source "$here/styles.sh"
@@ -63,7 +66,7 @@ stage() {
     echo "== $style $size²: $steps steps -> $dir"
     local gan=0
     [ "$size" = 512 ] && gan="$LAMBDA_GAN_512"
-    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan "$gan" --lambda-ssim "$LAMBDA_SSIM" --device "$DEVICE" \
+    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan "$gan" --lambda-ssim "$LAMBDA_SSIM" --jitter "$JITTER" --device "$DEVICE" \
         --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
 }
 
