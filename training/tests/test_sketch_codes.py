@@ -57,14 +57,16 @@ def test_mask_leaves_out_anti_aliased_edges(tmp_path, sketch_bin):
 
 
 def test_colour_error_metals_are_the_ones_the_sketch_codes(tmp_path, sketch_bin):
-    # METALS (evaluate.py's "metal" colour error) must hold exactly the metals drawn
-    # with a code of their own, not carbon's.
-    others = ["CA", "CD", "HG", "LI", "SR", "MO"]  # drawn with carbon's code
-    rgb, scene = _sketch(tmp_path, sketch_bin, ["C"] + sorted(METALS) + others)
+    # METALS (evaluate.py's "metal" colour error) must hold exactly the metals not drawn with
+    # carbon's code: checked both ways over the metals found in structures.
+    candidates = sorted(METALS | {"LI", "CA", "CD", "HG", "SR", "BA", "MO", "W", "PT", "RB", "CS", "V", "CR", "AL"})
+    rgb, scene = _sketch(tmp_path, sketch_bin, ["C"] + candidates)
     a, f, c = scene["atoms"], scene["focal_px"], SIZE / 2
     codes = {el: tuple(int(k) for k in rgb[int(y / z * f + c), int(x / z * f + c), :2])
              for x, y, z, el in zip(a["x"], a["y"], a["z"], a["element"])}
-    for el in METALS:
-        assert codes[el] != codes["C"], f"{el} is drawn with carbon's code but counts as a metal"
-    for el in others:
-        assert codes[el] == codes["C"], f"{el} has a code of its own: add it to sketch_codes.METALS"
+    assert set(codes) == {"C", *candidates}
+    for el in candidates:
+        coded = codes[el] != codes["C"]
+        assert coded == (el in METALS), (
+            f"{el}: sketch code {codes[el]} (carbon's {codes['C']}), "
+            f"{'in' if el in METALS else 'not in'} sketch_codes.METALS")

@@ -12,9 +12,9 @@ import numpy as np
 # Red/green codes of the rare element classes: S/Se, P, metals, heavy halides/alkali, light halides.
 RARE_CODES = ((128, 0), (128, 128), (64, 64), (64, 0), (0, 64))
 CODE_TOL = 12  # levels: codes are 64 apart; jitter's resampling blends edge pixels only
-# Metals drawn with a code of their own (src/structure/elements.rs: the Metal class and the alkali
-# Na, K). Ca, Cd, Hg, Li, ... are drawn with carbon's code: no generator can tell them from carbon,
-# so evaluate.py's "metal" colour error leaves them out.
+# Metals not drawn with carbon's code (src/structure/elements.rs: the Metal class, and the alkali
+# Na, K, which share their code with I and Br). Ca, Cd, Hg, Li, ... are drawn with carbon's code:
+# no generator can tell them from carbon, so evaluate.py's "metal" colour error leaves them out.
 METALS = frozenset({"FE", "MG", "ZN", "NI", "MN", "AU", "CU", "CO", "AG", "NA", "K"})
 
 

@@ -36,7 +36,8 @@ source "$here/styles.sh"
 read_styles "$STYLE"
 eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi; }
 
-# The variants: train.py loss options (the rest of the recipe is train_style.sh's).
+# The variants: train.py loss options; the rest is train.py's defaults (jitter 286/256 unless
+# nojitter, unlike train_style.sh since round 4), plus TRAIN_ARGS.
 # A variant is terms joined by "_", each a loss and its weight: l1 (always on),
 # ssimN (1 - SSIM), gradN (gradient difference), rareN (L1 of rare elements'
 # pixels weighted 1 + N), ganN (PatchGAN; "gan" alone is the paper's weight 1),

@@ -14,6 +14,7 @@
 #   training/pix2pix/scripts/export_style.sh chalk
 #   training/pix2pix/scripts/export_style.sh all
 #   RUNS=~/.cache/prot2prot/runs-v2 training/pix2pix/scripts/export_style.sh chalk
+#   RUNS=~/.cache/prot2prot/runs-from-onnx training/pix2pix/scripts/export_style.sh simple_surf,chalk   # a fine-tune
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 top="$(cd "$here/.." && pwd)"  # training/pix2pix
@@ -30,7 +31,7 @@ SCALE_MIN_SSIM="${SCALE_MIN_SSIM:-0.87}"
 source "$here/styles.sh"
 read_styles "$style"
 template=$([ -n "$multi" ] && echo "{style}-512" || echo "$style-512")
-run_dir="$RUNS/${style//,/+}-512"  # as train_style.sh names it
+run_dir="$RUNS/$(run_name "$style")-512"  # as train_style.sh names it
 
 "$py" "$top/export.py" --checkpoint "$run_dir" --manifest "$MODELS/manifest.json" --id "$template" \
     --sizes 512,1024 --fp16-weights --scale-step 256 --scale-min-ssim "$SCALE_MIN_SSIM"

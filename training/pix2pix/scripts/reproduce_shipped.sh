@@ -3,7 +3,7 @@
 # models"), from the dataset of `make dataset`, then export them into models/:
 #
 # simple_surf-512, chalk-512: round 3, one generator for the three styles
-#   (train_style.sh's defaults for STYLE=all; only the view lists are pinned):
+#   (train_style.sh's defaults for STYLE=all, with the jitter and the view lists pinned):
 #   256²: 18000 steps, L1 + 50·SSIM, train views 0-618,620-848 (view 619 was
 #         rendered later than the views after it), one thread;
 #   512²: 4500 steps from those weights, L1 + 50·SSIM + PatchGAN λ 0.1, views

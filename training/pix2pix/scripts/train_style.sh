@@ -14,8 +14,12 @@
 # INIT_RUNS: each stage warm-starts from $INIT_RUNS/<style>-<size> instead of
 # stage 2 from stage 1; the manifest's provenance keeps the whole chain.
 # INIT_ONNX=MANIFEST:ID[,ID...]: fine-tune shipped generators instead (train.py
-# --init-from-onnx, an entry per style); only the 512² stage runs, e.g.
+# --init-from-onnx, an entry per style in canonical order: simple_surf, chalk,
+# chalk_shadow); only the 512² stage runs, and RUNS defaults to
+# ~/.cache/prot2prot/runs-from-onnx (never a from-scratch run's folder), e.g.
 #   INIT_ONNX=models/manifest.json:simple_surf-512,chalk-512 training/pix2pix/scripts/train_style.sh simple_surf,chalk
+# Run folders are <styles>-<size>: chalk-512, all-512, simple_surf+chalk-512.
+# A run started before JITTER existed resumes only with JITTER=1.1171875 (its jitter).
 # STAGES="512" runs only that stage (default "256 512"; "512" with INIT_ONNX).
 #
 # Defaults: L1 + 50 x (1 - SSIM) (LAMBDA_SSIM; it beat L1 alone and L1 + PatchGAN at
@@ -33,11 +37,11 @@ py="$top/.venv/bin/python"
 style="${1:?usage: train_style.sh STYLE [train.py options for both stages]}"
 shift
 extra=("$@")  # e.g. --data-dir DIR --lambda-gan 1
-RUNS="${RUNS:-$HOME/.cache/prot2prot/runs}"
+INIT_ONNX="${INIT_ONNX:-}"
+RUNS="${RUNS:-$HOME/.cache/prot2prot/runs${INIT_ONNX:+-from-onnx}}"
 THREADS="${THREADS:-0}"
 DEVICE="${DEVICE:-cpu}"
 INIT_RUNS="${INIT_RUNS:-}"
-INIT_ONNX="${INIT_ONNX:-}"
 [ -z "$INIT_RUNS" ] || [ -z "$INIT_ONNX" ] || { echo "error: set INIT_RUNS or INIT_ONNX, not both" >&2; exit 1; }
 STAGES="${STAGES:-$([ -n "$INIT_ONNX" ] && echo 512 || echo "256 512")}"
 LAMBDA_SSIM="${LAMBDA_SSIM:-50}"
@@ -47,6 +51,7 @@ JITTER="${JITTER:-1}"  # train.py --jitter: resize factor before the random crop
 # shellcheck source=styles.sh
 source "$here/styles.sh"
 read_styles "$style"
+name=$(run_name "$style")
 # Steps per style learnt: a shared generator gets the steps of one run per style
 # (README.md "One generator for all styles": twice as many already beat them).
 n_styles=$(wc -w <<<"$styles")
@@ -55,7 +60,7 @@ STEPS_512="${STEPS_512:-$((1500 * n_styles))}"
 
 stage() {
     local size="$1" steps="$2"; shift 2
-    local dir="$RUNS/${style//,/+}-$size"  # a list of styles: simple_surf+chalk-512
+    local dir="$RUNS/$name-$size"
     [[ " $STAGES " == *" $size "* ]] || return 0
     if grep -q '"type": "done"' "$dir/log.jsonl" 2>/dev/null; then
         echo "== $style $size²: finished earlier ($dir)"
@@ -74,10 +79,10 @@ if [ -n "$INIT_ONNX" ]; then
     [ "$STAGES" = 512 ] || { echo "error: INIT_ONNX fine-tunes the 512² stage only (STAGES=512)" >&2; exit 1; }
     stage 512 "$STEPS_512" --init-from-onnx "$INIT_ONNX"
 elif [ -n "$INIT_RUNS" ]; then
-    stage 256 "$STEPS_256" --init-from "$INIT_RUNS/${style//,/+}-256"
-    stage 512 "$STEPS_512" --init-from "$INIT_RUNS/${style//,/+}-512"
+    stage 256 "$STEPS_256" --init-from "$INIT_RUNS/$name-256"
+    stage 512 "$STEPS_512" --init-from "$INIT_RUNS/$name-512"
 else
     stage 256 "$STEPS_256"
-    stage 512 "$STEPS_512" --init-from "$RUNS/${style//,/+}-256"
+    stage 512 "$STEPS_512" --init-from "$RUNS/$name-256"
 fi
-echo "== $style trained: export with training/pix2pix/scripts/export_style.sh $style"
+echo "== $style trained: export with RUNS=$RUNS training/pix2pix/scripts/export_style.sh $style"

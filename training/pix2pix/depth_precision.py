@@ -7,7 +7,7 @@ SSIM ~ 1 + log(magnification) + log(Å per level) + log(atoms drawn), and the
 same fit without the depth step, to show what the depth step explains beyond
 how large and how crowded the atoms are.
 
-    training/pix2pix/.venv/bin/python training/pix2pix/scripts/depth_precision.py \\
+    training/pix2pix/.venv/bin/python training/pix2pix/depth_precision.py \\
         ~/.cache/prot2prot/eval/chalk-512/report.json
 """
 
@@ -19,18 +19,23 @@ from pathlib import Path
 
 import numpy as np
 
+from p2p.paths import DEFAULT_DATA_DIR
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("report", type=Path, help="evaluate.py report.json")
-    ap.add_argument("--data-dir", type=Path, default=Path.home() / ".cache/prot2prot/dataset")
+    ap.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR)
+    ap.add_argument("--source-size", type=int, default=512, help="the size of the views evaluated (evaluate.py's)")
     ap.add_argument("--bucket", default="close")
     a = ap.parse_args()
+    report = json.loads(a.report.read_text())
+    split = report["quality"]["split"]  # not the extra split's views, which the report also lists
     rows = []
-    for v in json.loads(a.report.read_text())["views"]:
-        if v["bucket"] != a.bucket:
+    for v in report["views"]:
+        if v["bucket"] != a.bucket or v["split"] != split:
             continue
-        scene = json.loads((a.data_dir / v["split"] / "512" / "views" / v["view"] / "scene.json").read_text())
+        scene = json.loads((a.data_dir / split / str(a.source_size) / "views" / v["view"] / "scene.json").read_text())
         z = np.asarray(scene["atoms"]["z"])
         magnification = scene["focal_px"] / np.percentile(z, 5)  # px per Å at the near atoms
         rows.append((v["ssim"], magnification, scene["d_max"] / 255, scene["atoms_drawn"]))
@@ -38,7 +43,7 @@ def main() -> None:
         raise SystemExit(f"{a.report}: only {len(rows)} {a.bucket} views")
     ssim, mag, step, n = np.array(rows).T
     px_per_level = mag * step
-    print(f"{len(rows)} {a.bucket} views; Å per level median {np.median(step):.2f} "
+    print(f"{len(rows)} {a.bucket} views of {split}; Å per level median {np.median(step):.2f} "
           f"({step.min():.2f}-{step.max():.2f}); px per level at the near atoms median "
           f"{np.median(px_per_level):.1f} ({px_per_level.min():.1f}-{px_per_level.max():.1f})")
     print(f"corr(SSIM, px per level) {np.corrcoef(ssim, px_per_level)[0, 1]:.2f}, "
