@@ -31,17 +31,22 @@ def _sketch(tmp_path, sketch_bin, elements):
     return np.asarray(Image.open(png).convert("RGB")), json.loads(scene.read_text())
 
 
+def _centre_codes(rgb, scene):
+    """(element, red/green code at the atom's centre pixel, (row, column)) for each atom of the sketch."""
+    a, f, c = scene["atoms"], scene["focal_px"], SIZE / 2
+    for x, y, z, el in zip(a["x"], a["y"], a["z"], a["element"]):
+        v, u = int(y / z * f + c), int(x / z * f + c)
+        yield el, tuple(int(k) for k in rgb[v, u, :2]), (v, u)
+
+
 def test_rare_codes_and_mask_match_the_rust_sketch(tmp_path, sketch_bin):
     rgb, scene = _sketch(tmp_path, sketch_bin, COMMON + RARE)
-    a, f, c = scene["atoms"], scene["focal_px"], SIZE / 2
     mask = rare_element_mask(rgb)
     seen = set()
-    for x, y, z, el in zip(a["x"], a["y"], a["z"], a["element"]):
-        u, v = int(x / z * f + c), int(y / z * f + c)
-        code = tuple(int(k) for k in rgb[v, u, :2])
+    for el, code, at in _centre_codes(rgb, scene):
         rare = el in RARE
         assert (code in RARE_CODES) == rare, f"{el}: sketch code {code}, RARE_CODES {RARE_CODES}"
-        assert bool(mask[v, u]) == rare, f"{el}: mask {mask[v, u]} at its centre"
+        assert bool(mask[at]) == rare, f"{el}: mask {mask[at]} at its centre"
         if rare:
             seen.add(code)
     assert seen == set(RARE_CODES), f"codes never drawn: {set(RARE_CODES) - seen}"
@@ -61,9 +66,7 @@ def test_colour_error_metals_are_the_ones_the_sketch_codes(tmp_path, sketch_bin)
     # carbon's code: checked both ways over the metals found in structures.
     candidates = sorted(METALS | {"LI", "CA", "CD", "HG", "SR", "BA", "MO", "W", "PT", "RB", "CS", "V", "CR", "AL"})
     rgb, scene = _sketch(tmp_path, sketch_bin, ["C"] + candidates)
-    a, f, c = scene["atoms"], scene["focal_px"], SIZE / 2
-    codes = {el: tuple(int(k) for k in rgb[int(y / z * f + c), int(x / z * f + c), :2])
-             for x, y, z, el in zip(a["x"], a["y"], a["z"], a["element"])}
+    codes = {el: code for el, code, _ in _centre_codes(rgb, scene)}
     assert set(codes) == {"C", *candidates}
     for el in candidates:
         coded = codes[el] != codes["C"]

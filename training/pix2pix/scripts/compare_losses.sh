@@ -28,12 +28,13 @@ DEVICE="${DEVICE:-cpu}"
 VARIANTS="${VARIANTS:-l1 l1_ssim50 l1_gan}"
 TRAIN_ARGS="${TRAIN_ARGS:-}"
 INIT_ONNX="${INIT_ONNX:-}"  # MANIFEST:ID[,ID...]: every variant starts from these shipped weights (train.py --init-from-onnx)
-# Fine-tunes go to a folder of their own, so they never resume (or report) a from-scratch run.
-OUT="${OUT:-$HOME/.cache/prot2prot/compare/${STYLE//,/+}-$SIZE-$STEPS${INIT_ONNX:+-from-onnx}}"
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 # shellcheck source=styles.sh
 source "$here/styles.sh"
 read_styles "$STYLE"
+# Named as train_style.sh names runs (styles in canonical order); fine-tunes go to a
+# folder of their own, so they never resume (or report) a from-scratch run.
+OUT="${OUT:-$HOME/.cache/prot2prot/compare/$(run_name "$STYLE")-$SIZE-$STEPS${INIT_ONNX:+-from-onnx}}"
 eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi; }
 
 # The variants: train.py loss options; the rest is train.py's defaults (jitter 286/256 unless
