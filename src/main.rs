@@ -250,7 +250,8 @@ struct SketchArgs {
     /// Also write the scene JSON (camera-space atoms, radii, elements, projection).
     #[arg(long)]
     scene_out: Option<PathBuf>,
-    /// Sketch encoding: precise (this project's models) or compat (the original's quirks).
+    /// Sketch encoding: precise (this project's models), near (depth from the nearest
+    /// atom surface: a candidate) or compat (the original's quirks).
     #[arg(long, value_enum, default_value_t = SketchMode::default())]
     mode: SketchMode,
 }
@@ -268,6 +269,20 @@ struct RedrawArgs {
     /// Also write the simple sketch.
     #[arg(long)]
     simple_out: Option<PathBuf>,
+    /// Draw in this sketch version (e.g. p2p-near-1) instead of the
+    /// scene's own, to train or evaluate a model of another version on the
+    /// same views.
+    #[arg(long, value_parser = parse_sketch_version)]
+    sketch_version: Option<SketchMode>,
+}
+
+fn parse_sketch_version(v: &str) -> Result<SketchMode, String> {
+    SketchMode::from_version(v).ok_or_else(|| {
+        format!(
+            "unknown sketch version {v:?} (known: {})",
+            SketchMode::versions()
+        )
+    })
 }
 
 /// Failures, with the exit code each maps to.
@@ -526,7 +541,7 @@ fn redraw(a: RedrawArgs) -> Result<(), Failure> {
         simple: a.simple_out.is_some(),
         ..Layers::default()
     };
-    let s = pipeline::sketch_scene(&text, a.size, &layers)
+    let s = pipeline::sketch_scene(&text, a.size, a.sketch_version, &layers)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.scene.display())))?;
     write_png(&a.out, &s.sketch.full)?;
     if let (Some(p), Some(img)) = (&a.simple_out, &s.sketch.simple) {

@@ -692,9 +692,7 @@ fn load_one(
         ModelError::SketchVersion {
             id: entry.id.clone(),
             model: entry.sketch_version.clone(),
-            ours: [SketchMode::Precise, SketchMode::Compat]
-                .map(SketchMode::version)
-                .join(" or "),
+            ours: SketchMode::versions(),
         }
     })?;
     // The first backend of the plan that loads the model and reproduces its

@@ -55,16 +55,29 @@ pub fn sketch(
 }
 
 /// The sketch of a scene JSON (`sketch --scene-out`) drawn again at `size`
-/// in the encoding it was made with (see [`Scene::from_json`]).
-pub fn sketch_scene(scene_json: &str, size: u32, layers: &Layers) -> Result<Sketched> {
+/// in the encoding it was made with (see [`Scene::from_json`]), or in
+/// `mode` (a model trained on another encoding, from the same scenes).
+pub fn sketch_scene(
+    scene_json: &str,
+    size: u32,
+    mode: Option<SketchMode>,
+    layers: &Layers,
+) -> Result<Sketched> {
     check_size(size)?;
     let options = |message: String| Error::Options {
         option: "scene",
         message,
     };
     let (scene, version) = Scene::from_json(scene_json, size).map_err(options)?;
-    let mode = SketchMode::from_version(&version)
-        .ok_or_else(|| options(format!("unknown sketch_version {version:?}")))?;
+    let mode = match mode {
+        Some(m) => m,
+        None => SketchMode::from_version(&version).ok_or_else(|| {
+            options(format!(
+                "unknown sketch_version {version:?} (known: {})",
+                SketchMode::versions()
+            ))
+        })?,
+    };
     let sketch = sketch::draw(&scene, mode, layers);
     Ok(Sketched { scene, sketch })
 }

@@ -107,6 +107,29 @@ fn sketch_writes_scene_json_matching_the_image() {
         assert_ne!(img.get_pixel(u as u32, v as u32).0, [0, 0, 0]);
     }
     assert!(image::open(&simple).is_ok());
+
+    // `redraw` repeats the sketch from the scene alone; p2p-near-1 draws the
+    // same discs with depth from the nearest surface, so no channel of any
+    // pixel (blue, the outlines' grey) exceeds the camera depth's.
+    let redraw = |out: &std::path::Path, extra: &[&str]| {
+        let (scene, out) = (scene.to_str().unwrap(), out.to_str().unwrap());
+        run(&[&["redraw", scene, "--size", "128", "--out", out], extra].concat())
+    };
+    let (again, near) = (dir.path().join("again.png"), dir.path().join("near.png"));
+    assert!(redraw(&again, &[]).status.success());
+    assert_eq!(image::open(&again).unwrap().to_rgb8(), img);
+    let o = redraw(&near, &["--sketch-version", "p2p-near-1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let near = image::open(&near).unwrap().to_rgb8();
+    assert_ne!(near, img);
+    assert!(near.as_raw().iter().zip(img.as_raw()).all(|(a, b)| a <= b));
+    let o = redraw(&again, &["--sketch-version", "p2p-precise-9"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("known: p2p-precise-1, p2p-near-1"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

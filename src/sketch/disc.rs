@@ -2,7 +2,7 @@
 //! discs and outline as each mode places them, and their anti-aliased
 //! colour and coverage at a distance from the centre.
 
-use super::encoding::{SketchMode, blue_per_angstrom, element_code, quantize_level};
+use super::encoding::{DepthScale, SketchMode, element_code, quantize_level};
 use crate::geometry;
 use crate::scene::Scene;
 
@@ -107,24 +107,25 @@ pub(super) struct FlatZones {
 }
 
 impl Disc {
-    pub(super) fn new(atom: &ProjectedAtom, d_max: f32, mode: SketchMode) -> Disc {
-        let blue_scale = blue_per_angstrom(d_max);
+    pub(super) fn new(atom: &ProjectedAtom, scale: DepthScale, mode: SketchMode) -> Disc {
         let (red, green) = (atom.code.0 as f32, atom.code.1 as f32);
         let mut radii = [0.0; 3];
         let mut colors = [[0.0; 3]; 3];
         for (k, (fraction, lift)) in DISC_FRACTIONS.iter().zip(SURFACE_LIFTS).enumerate() {
             let (radius, depth) = match mode {
-                SketchMode::Precise => (fraction * atom.radius_px, atom.depth - atom.vdw * lift),
+                SketchMode::Precise | SketchMode::Near => {
+                    (fraction * atom.radius_px, atom.depth - atom.vdw * lift)
+                }
                 SketchMode::Compat => (
                     (fraction * atom.radius_px).floor(),
                     atom.depth - atom.radius_px * lift,
                 ),
             };
             radii[k] = radius;
-            colors[k] = [red, green, quantize_level(depth * blue_scale)];
+            colors[k] = [red, green, quantize_level(scale.level(depth))];
         }
         let (cx, cy) = match mode {
-            SketchMode::Precise => (atom.u, atom.v),
+            SketchMode::Precise | SketchMode::Near => (atom.u, atom.v),
             SketchMode::Compat => (atom.u.trunc(), atom.v.trunc()),
         };
         Disc {
@@ -132,8 +133,8 @@ impl Disc {
             cy,
             radii,
             colors,
-            outline_grey: quantize_level(atom.depth * blue_scale),
-            inner_outline: mode == SketchMode::Precise,
+            outline_grey: quantize_level(scale.level(atom.depth)),
+            inner_outline: mode != SketchMode::Compat,
         }
     }
 

@@ -13,22 +13,30 @@ use crate::geometry::ElementClass;
 pub enum SketchMode {
     #[default]
     Precise,
+    /// Precise geometry, blue measured from the nearest atom surface.
+    Near,
     Compat,
 }
 
 impl SketchMode {
+    pub const ALL: [SketchMode; 3] = [SketchMode::Precise, SketchMode::Near, SketchMode::Compat];
+
     /// The string a model's manifest entry records.
     pub fn version(self) -> &'static str {
         match self {
             SketchMode::Precise => "p2p-precise-1",
+            SketchMode::Near => "p2p-near-1",
             SketchMode::Compat => "p2p-compat-1",
         }
     }
 
     pub fn from_version(v: &str) -> Option<SketchMode> {
-        [SketchMode::Precise, SketchMode::Compat]
-            .into_iter()
-            .find(|m| m.version() == v)
+        SketchMode::ALL.into_iter().find(|m| m.version() == v)
+    }
+
+    /// Every version string, for messages.
+    pub fn versions() -> String {
+        SketchMode::ALL.map(SketchMode::version).join(", ")
     }
 }
 
@@ -50,9 +58,43 @@ pub fn element_code(class: ElementClass) -> (u8, u8) {
 /// The top colour level: blue is `MAX_LEVEL · d / d_max`.
 pub(super) const MAX_LEVEL: f32 = 255.0;
 
-/// Blue levels per Å of depth in a scene whose farthest atom is `d_max`.
-pub(super) fn blue_per_angstrom(d_max: f32) -> f32 {
-    MAX_LEVEL / d_max
+/// `Near`'s shortest depth span (Å): a shallow scene (a ligand, a thin
+/// slab) keeps a depth scale instead of spreading a few Å over every
+/// level. It is the teacher's `fog_min_span` (training/teacher/styles.py),
+/// so that `Near`'s blue is the coordinate of the teacher's fog.
+pub const NEAR_MIN_SPAN: f32 = 40.0;
+
+/// Depth (Å) to blue level: `(depth − origin) · per_angstrom`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct DepthScale {
+    origin: f32,
+    per_angstrom: f32,
+}
+
+impl DepthScale {
+    /// The scale of a scene whose farthest atom centre is at `d_max` and
+    /// nearest atom surface at `d_near` (needed by `Near` only, so given
+    /// lazily: it costs a pass over the atoms).
+    pub(super) fn new(mode: SketchMode, d_max: f32, d_near: impl FnOnce() -> f32) -> DepthScale {
+        match mode {
+            SketchMode::Precise | SketchMode::Compat => DepthScale {
+                origin: 0.0,
+                per_angstrom: MAX_LEVEL / d_max,
+            },
+            SketchMode::Near => {
+                let origin = d_near().clamp(0.0, d_max);
+                DepthScale {
+                    origin,
+                    per_angstrom: MAX_LEVEL / (d_max - origin).max(NEAR_MIN_SPAN),
+                }
+            }
+        }
+    }
+
+    #[inline]
+    pub(super) fn level(self, depth: f32) -> f32 {
+        (depth - self.origin) * self.per_angstrom
+    }
 }
 
 /// A disc's colour level, rounded to a byte as the original did (a disc
@@ -83,5 +125,26 @@ mod tests {
             Some(SketchMode::Precise)
         );
         assert_eq!(SketchMode::from_version("nope"), None);
+        for m in SketchMode::ALL {
+            assert_eq!(SketchMode::from_version(m.version()), Some(m));
+        }
+    }
+
+    #[test]
+    fn near_measures_depth_from_the_nearest_surface() {
+        let never = || -> f32 { unreachable!("only Near needs the nearest surface") };
+        let precise = DepthScale::new(SketchMode::Precise, 100.0, never);
+        assert_eq!(precise.level(50.0), 127.5);
+        let near = DepthScale::new(SketchMode::Near, 100.0, || 20.0);
+        assert_eq!((near.level(20.0), near.level(100.0)), (0.0, 255.0));
+        // A shallow scene spreads its depth over NEAR_MIN_SPAN, not over every level.
+        let shallow = DepthScale::new(SketchMode::Near, 100.0, || 90.0);
+        assert_eq!(shallow.level(100.0), 255.0 * 10.0 / NEAR_MIN_SPAN);
+        // No atoms (nearest surface +∞) or the camera inside an atom (negative) stay in range.
+        assert_eq!(
+            DepthScale::new(SketchMode::Near, 100.0, || f32::INFINITY).level(100.0),
+            0.0
+        );
+        assert_eq!(DepthScale::new(SketchMode::Near, 100.0, || -5.0), precise);
     }
 }

@@ -4,12 +4,16 @@
 //! (B = 255·d/d_max: near is dark, as in the original code). Pixels are
 //! composited in floating point and rounded once.
 //!
-//! Two modes, versioned so a model is never fed a sketch it was not trained
-//! on:
+//! Three modes, versioned so a model is never fed a sketch it was not
+//! trained on:
 //! - `Precise` (this project's models): sub-pixel centres and radii, the
 //!   gradient's depth offsets in Å (vdw·√(1−f²)) and the outline drawn just
 //!   inside the disc, so the drawing matches the 3D scene (its footprint is
 //!   exactly the projected atoms) and does not change with image size.
+//! - `Near` (a candidate encoding): `Precise`'s discs, with blue measured
+//!   from the nearest atom surface instead of the camera, over
+//!   max(d_max − d_near, 40 Å): the coordinate of the teacher's fog, and
+//!   finer depth steps in close-ups.
 //! - `Compat` (the original's quirks): centres truncated to integers, disc
 //!   radii floored, depth offsets taken in pixels, the outline stroked on
 //!   the disc edge. For original-style models.

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::canvas::{BAND_ROWS, Canvas};
 use super::disc::{self, Disc, ProjectedAtom, REACH_PAST_RADIUS, coverage, square_or_never};
+use super::encoding::DepthScale;
 use super::{Layers, Sketch, SketchMode};
 use crate::scene::Scene;
 
@@ -115,6 +116,12 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
     let group_count = layers.groups.map_or(0, |g| g.count);
     let simple = layers.simple || group_count > 0;
     let atoms = disc::project_atoms(scene, layers.groups.map(|g| g.of_atom));
+    let scale = DepthScale::new(mode, scene.d_max, || {
+        atoms
+            .iter()
+            .map(|a| a.depth - a.vdw)
+            .fold(f32::INFINITY, f32::min)
+    });
     let band_count = size.div_ceil(BAND_ROWS);
     let bins = BandBins::new(&atoms, size, band_count);
 
@@ -176,7 +183,7 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
             band_atoms.extend(bins.band(band).iter().map(|&i| atoms[i as usize]));
             radsort::sort_by_key(band_atoms, |a: &ProjectedAtom| a.depth);
             for a in band_atoms.iter() {
-                let disc = Disc::new(a, scene.d_max, mode);
+                let disc = Disc::new(a, scale, mode);
                 paint_disc(&disc, a.group, full, simple_canvas.as_mut());
             }
             full.write_into(out.full);

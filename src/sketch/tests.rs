@@ -172,6 +172,36 @@ fn compat_truncates_centres_and_floors_radii() {
     assert_ne!(px(&precise, 95, 128), px(&precise, 106, 128));
 }
 
+/// `Near` draws Precise's discs, with blue measured from the nearest atom
+/// surface (here 100 − 1.7 = 98.3 Å) over the span to the farthest centre
+/// (d_max = √(20² + 200²) = 200.998 Å). Near carbon's outer disc:
+/// 255·1.7/102.698 = 4.22 → 4 (Precise: 255·100/200.998 = 126.87 → 127);
+/// far carbon's outer disc: 255 in both.
+#[test]
+fn near_measures_blue_from_the_nearest_surface() {
+    let s = scene(
+        1024,
+        vec![atom("C", 0.0, 0.0, 100.0), atom("C", 20.0, 0.0, 200.0)],
+    );
+    let layers = Layers {
+        coverage: true,
+        ..Layers::default()
+    };
+    let (near, precise) = (
+        draw(&s, SketchMode::Near, &layers),
+        draw(&s, SketchMode::Precise, &layers),
+    );
+    // The same footprint (the outline's grey is a depth, so R/G differ there).
+    assert_eq!(near.coverage, precise.coverage);
+    let (near, precise) = (near.full, precise.full);
+    // 20 px right of the near atom's centre (radius 24.1 px, middle disc 16.1).
+    assert_eq!(px(&near, 532, 512), [255, 255, 4]);
+    assert_eq!(px(&precise, 532, 512), [255, 255, 127]);
+    // 9.5 px right of the far atom's centre (u = 512 + 0.1·1418.5 = 653.85).
+    assert_eq!(px(&near, 663, 512), [255, 255, 255]);
+    assert_eq!(px(&precise, 663, 512), [255, 255, 255]);
+}
+
 /// The coverage layer is each pixel's anti-aliased area coverage, exactly
 /// as the disc is drawn: for one atom, clamp(r − d + ½) at every pixel,
 /// and nonzero exactly where the sketch is.
