@@ -51,6 +51,8 @@ def parse_args(argv=None):
     ap.add_argument("--model", type=Path, help="ONNX file (instead of --manifest/--id; needs --style and --size)")
     ap.add_argument("--style", choices=D.STYLES)
     ap.add_argument("--output", default="render", help="with --model: the graph output to measure")
+    ap.add_argument("--sketch-version", default=None,
+                    help="with --model: the sketch version it was trained on (default: the dataset's own)")
     ap.add_argument("--size", type=int, help="evaluation size (default: the model's first size)")
     ap.add_argument("--infer-size", type=int, default=None,
                     help="run the model on the sketch drawn at this size and resize its output to --size "
@@ -177,9 +179,11 @@ def main(argv=None) -> int:
             return 2
     if args.model is not None:
         model_path, style, model_id, output = args.model, args.style, args.id or args.model.stem, args.output
+        version = args.sketch_version
     else:
         model_path, style, model_id = args.manifest.parent / entry["file"], entry["style"], entry["id"]
         output = entry.get("output", "render")  # a multi-style file has one output per style
+        version = entry["sketch_version"]  # the model is fed the sketches it was trained on
     size = args.size or entry["sizes"][0]
     if not model_path.is_file():
         print(f"error: model file not found: {model_path}", file=sys.stderr)
@@ -188,11 +192,11 @@ def main(argv=None) -> int:
     try:
         views = D.list_views(args.data_dir, args.split, args.source_size, style)[: args.max_views]
         sk, tg = D.load_arrays(views, args.split, args.source_size, size, style, cache_dir=args.cache_dir,
-                               sketch_resize=args.sketch_resize, binary=args.bin, progress=tqdm)
+                               sketch_resize=args.sketch_resize, binary=args.bin, version=version, progress=tqdm)
         sk_in = sk
         if args.infer_size:
             sk_in, _ = D.load_arrays(views, args.split, args.source_size, args.infer_size, style,
-                                  cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin,
+                                  cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin, version=version,
                                   progress=tqdm)
         try:
             train = {v.meta["structure"] for v in D.list_views(args.data_dir, "train", args.source_size, style)}
@@ -210,7 +214,7 @@ def main(argv=None) -> int:
         try:
             extra_views = D.list_views(args.data_dir, args.extra_split, args.source_size, style)
             esk, etg = D.load_arrays(extra_views, args.extra_split, args.source_size, size, style,
-                                     cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin,
+                                     cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin, version=version,
                                      progress=tqdm)
         except D.DataError:
             extra_views = []  # optional: not built at this size

@@ -128,7 +128,8 @@ def pick_golden(ck: dict, args) -> tuple[np.ndarray, str]:
                 views = D.list_views(data_dir, split, info["source_size"], style)[:64]
                 sk, _ = D.load_arrays(views, split, info["source_size"], info["size"], style,
                                       cache_dir=Path(args.cache_dir or cfg["cache_dir"]),
-                                      sketch_resize=cfg["sketch_resize"], binary=Path(args.bin or cfg["bin"]))
+                                      sketch_resize=cfg["sketch_resize"], binary=Path(args.bin or cfg["bin"]),
+                                      version=info["sketch_version"])
                 arrays = sk
                 break
             except D.DataError:

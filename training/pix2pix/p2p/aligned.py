@@ -64,7 +64,9 @@ class AlignedData:
             if args.max_views < 1:
                 raise D.DataError(f"--max-views must be at least 1, got {args.max_views}")
             views = views[: args.max_views]
-        load = dict(cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin, progress=tqdm)
+        version = getattr(args, "sketch_version", None)
+        load = dict(cache_dir=args.cache_dir, sketch_resize=args.sketch_resize, binary=args.bin, version=version,
+                    progress=tqdm)
         self.sketches, self.targets = self._load(views, args.split, args, load)
         try:
             vviews = D.list_views(args.data_dir, args.val_split, args.source_size, self.styles)[: args.val_max]
@@ -80,7 +82,7 @@ class AlignedData:
         self.steps_per_epoch = max(1, self.n // args.batch_size)
         # What the checkpoints and the manifest record about the data.
         self.info = {"n_train": self.n, "n_val": len(vviews), "split": args.split, "val_split": args.val_split,
-                     "source_size": args.source_size, "size": args.size, "sketch_version": D.sketch_version(views),
+                     "source_size": args.source_size, "size": args.size, "sketch_version": version or D.sketch_version(views),
                      "sketch_resize": args.sketch_resize if args.size != args.source_size else "none",
                      "data_dir": str(args.data_dir), "view_ids": D.id_ranges([v.id for v in views])}
 

@@ -151,9 +151,10 @@ def _load_rgb(path: Path, size: int | None = None) -> np.ndarray:
     return np.asarray(img, dtype=np.uint8)
 
 
-def redraw_sketch(view: View, size: int, binary: Path) -> np.ndarray:
+def redraw_sketch(view: View, size: int, binary: Path, version: str | None = None) -> np.ndarray:
     """The sketch of `view` drawn natively at `size` by the CLI from scene.json (`prot2prot redraw`:
-    the same camera-space atoms; bit-identical to sketch.png at the view's own size)."""
+    the same camera-space atoms; bit-identical to sketch.png at the view's own size), in sketch
+    version `version` (default: the view's own)."""
     scene_path = view.dir / view.meta.get("files", {}).get("scene", "scene.json")
     if not scene_path.is_file():
         raise DataError(f"{view.dir}: no scene.json, needed to re-draw the sketch at {size}² "
@@ -163,6 +164,8 @@ def redraw_sketch(view: View, size: int, binary: Path) -> np.ndarray:
     with tempfile.TemporaryDirectory(prefix="p2p-redraw-") as tmp:
         out = Path(tmp) / "sketch.png"
         cmd = [str(binary), "redraw", str(scene_path), "--size", str(size), "--out", str(out)]
+        if version is not None:
+            cmd += ["--sketch-version", version]
         p = subprocess.run(cmd, capture_output=True, text=True)
         if p.returncode != 0:
             raise DataError(f"{view.dir}: re-drawing the sketch failed (rc {p.returncode}): {p.stderr.strip()[-400:]}")
@@ -196,14 +199,19 @@ def _cached(path: Path, build) -> np.ndarray:
 
 def load_arrays(views: list[View], split: str, source_size: int, size: int, style: str, *,
                 cache_dir: Path = DEFAULT_CACHE_DIR, sketch_resize: str = "native",
-                binary: Path = DEFAULT_BIN, progress=None) -> tuple[np.ndarray, np.ndarray]:
-    """(sketches, targets) as uint8 [N, size, size, 3], built once and cached."""
+                binary: Path = DEFAULT_BIN, version: str | None = None,
+                progress=None) -> tuple[np.ndarray, np.ndarray]:
+    """(sketches, targets) as uint8 [N, size, size, 3], built once and cached. `version`: the
+    sketch version to feed (default: the views' own); sketches of another version are drawn
+    natively from each view's scene.json, at every size."""
     if size > source_size or size % 128:
         raise DataError(f"--size {size} must be a multiple of 128 and at most the source size {source_size}")
     if sketch_resize not in ("native", "downscale"):
         raise DataError(f"unknown sketch resize mode {sketch_resize!r}")
     wrap = progress or (lambda it, **kw: it)
-    key_s = _cache_key(views, [split, str(source_size), str(size), "sketch", sketch_resize if size != source_size else ""])
+    foreign = version if views and version not in (None, sketch_version(views)) else None
+    key_s = _cache_key(views, [split, str(source_size), str(size), "sketch",
+                               sketch_resize if size != source_size and not foreign else "", foreign or ""])
     key_t = _cache_key(views, [split, str(source_size), str(size), style])
     base = cache_dir / f"{split}-{source_size}"
 
@@ -211,7 +219,9 @@ def load_arrays(views: list[View], split: str, source_size: int, size: int, styl
         out = np.empty((len(views), size, size, 3), np.uint8)
         for i, v in enumerate(wrap(views, desc=f"{split} sketches at {size}", unit="view")):
             f = v.dir / v.meta["files"].get("sketch", "sketch.png")
-            if size == source_size:
+            if foreign:
+                out[i] = redraw_sketch(v, size, binary, foreign)
+            elif size == source_size:
                 out[i] = _load_rgb(f)
             elif sketch_resize == "native":
                 out[i] = redraw_sketch(v, size, binary)

@@ -11,11 +11,11 @@ from .networks import UPSAMPLE_MODES
 from .paths import DEFAULT_RUNS
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
-FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
+FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "sketch_version", "ngf", "ndf", "num_downs", "upsample",
                    "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "lambda_rare", "tune_heads", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
 # Their values in checkpoints written before the option existed.
-BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None}
+BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None, "sketch_version": None}
 
 
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
@@ -40,6 +40,9 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--sketch-resize", choices=("native", "downscale"), default="native",
                    help="below the source size: re-draw sketches with the CLI (native) or downscale them")
     g.add_argument("--bin", type=Path, default=D.DEFAULT_BIN, help="prot2prot CLI (for native sketches)")
+    g.add_argument("--sketch-version", default=None, metavar="VERSION",
+                   help="train on sketches of this version (e.g. p2p-near-1: `prot2prot redraw --help`), drawn "
+                        "natively from each view's scene.json; default: the dataset's own")
     g = ap.add_argument_group("model")
     g.add_argument("--ngf", type=int, default=32)
     g.add_argument("--ndf", type=int, default=64)

@@ -1,0 +1,48 @@
+"""Training and evaluation on another sketch version (p2p/data.py load_arrays `version`):
+the sketches are redrawn from each view's scene.json by the CLI, cached apart, and an
+unknown version is a clear error."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from p2p import data as D  # training/pix2pix, on the path by pytest.ini
+
+SIZE = 256
+
+
+def _view(root, k, sketch_bin, structures, viewport):
+    d = root / "train" / str(SIZE) / "views" / f"{k:06d}"
+    d.mkdir(parents=True)
+    subprocess.run([str(sketch_bin), "sketch", str(structures / "examples" / "5iy4.pdb"), "--viewport",
+                    json.dumps(viewport), "--size", str(SIZE), "--out", str(d / "sketch.png"),
+                    "--scene-out", str(d / "scene.json")], check=True, capture_output=True)
+    Image.new("RGB", (SIZE, SIZE), (255, 255, 255)).save(d / "chalk.png")
+    files = {"sketch": "sketch.png", "scene": "scene.json", "chalk": "chalk.png"}
+    (d / "meta.json").write_text(json.dumps({"files": files, "sketch_version": "p2p-precise-1"}))
+
+
+def test_another_sketch_version_is_redrawn_from_the_scene(tmp_path, sketch_bin, structures):
+    data, cache = tmp_path / "data", tmp_path / "cache"
+    _view(data, 0, sketch_bin, structures, {"fit": True})
+    _view(data, 1, sketch_bin, structures, {"dist": 60, "rotation": [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]})
+    views = D.list_views(data, "train", SIZE, "chalk")
+    load = dict(cache_dir=cache, binary=sketch_bin)
+    own, _ = D.load_arrays(views, "train", SIZE, SIZE, "chalk", **load)
+    same, _ = D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-precise-1", **load)
+    near, _ = D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-near-1", **load)
+    for i, v in enumerate(views):
+        assert np.array_equal(own[i], np.asarray(Image.open(v.dir / "sketch.png").convert("RGB")))
+        assert np.array_equal(D.redraw_sketch(v, SIZE, sketch_bin, "p2p-near-1"), near[i])
+        # The same discs with depth from the nearest surface instead of the camera: every blue
+        # (and outline grey) is at most the camera depth's.
+        assert (near[i] <= own[i]).all() and not np.array_equal(near[i], own[i])
+    assert np.array_equal(own, same)
+    assert len(list((cache / f"train-{SIZE}").glob("sketch-*.npy"))) == 2  # own version once, near apart
+
+    with pytest.raises(D.DataError, match="known: p2p-precise-1"):
+        D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-bogus-1", cache_dir=tmp_path / "c2",
+                      binary=sketch_bin)
