@@ -59,7 +59,9 @@ class Style:
     # fog: white mixed in from the nearest surface to the farthest atom
     fog_strength: float = 0.0
     fog_gamma: float = 1.0
-    fog_min_span: float = 40.0  # Å, keeps shallow scenes from fogging over a few Å
+    # Å, keeps shallow scenes from fogging over a few Å; sketch version p2p-near-1's depth
+    # span has the same floor (src/sketch/encoding.rs NEAR_MIN_SPAN): change both or neither
+    fog_min_span: float = 40.0
     # depth of field: aperture radius = dof_strength * focus distance
     dof_strength: float = 0.0
     # lighting

@@ -3,13 +3,19 @@ the sketches are redrawn from each view's scene.json by the CLI, cached apart, a
 unknown version is a clear error."""
 
 import json
+import re
 import subprocess
+import sys
 
 import numpy as np
 import pytest
 from PIL import Image
 
+import locations
 from p2p import data as D  # training/pix2pix, on the path by pytest.ini
+
+sys.path.insert(0, str(locations.TRAINING / "teacher"))
+from styles import STYLES  # noqa: E402 (the teacher's styles)
 
 SIZE = 256
 
@@ -46,3 +52,10 @@ def test_another_sketch_version_is_redrawn_from_the_scene(tmp_path, sketch_bin, 
     with pytest.raises(D.DataError, match="known: p2p-precise-1"):
         D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-bogus-1", cache_dir=tmp_path / "c2",
                       binary=sketch_bin)
+
+
+def test_near_depth_span_has_the_teacher_fogs_floor():
+    # p2p-near-1's blue is meant to be the teacher's fog coordinate: the same floor on the span.
+    rust = (locations.REPO / "src" / "sketch" / "encoding.rs").read_text()
+    floor = float(re.search(r"pub const NEAR_MIN_SPAN: f32 = ([0-9.]+);", rust).group(1))
+    assert {s.fog_min_span for s in STYLES.values() if s.fog_strength > 0} == {floor}
