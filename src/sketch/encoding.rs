@@ -55,7 +55,7 @@ pub fn element_code(class: ElementClass) -> (u8, u8) {
     }
 }
 
-/// The top colour level: blue is `MAX_LEVEL · d / d_max`.
+/// The top colour level (the farthest atom centre's blue).
 pub(super) const MAX_LEVEL: f32 = 255.0;
 
 /// `Near`'s shortest depth span (Å): a shallow scene (a ligand, a thin

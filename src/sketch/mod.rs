@@ -1,8 +1,8 @@
 //! The sketch: the generator's input image. Each atom is three concentric
 //! anti-aliased discs (a spherical gradient) with a depth-grey outline,
 //! painted far to near. Red/green encode the element class, blue the depth
-//! (B = 255·d/d_max: near is dark, as in the original code). Pixels are
-//! composited in floating point and rounded once.
+//! (B = 255·d/d_max in `Precise` and `Compat`: near is dark, as in the
+//! original code). Pixels are composited in floating point and rounded once.
 //!
 //! Three modes, versioned so a model is never fed a sketch it was not
 //! trained on:
