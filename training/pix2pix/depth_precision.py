@@ -31,6 +31,10 @@ def main() -> None:
     a = ap.parse_args()
     report = json.loads(a.report.read_text())
     split = report["quality"]["split"]  # not the extra split's views, which the report also lists
+    version = report["quality"].get("sketch_version", "p2p-precise-1")  # reports before it was recorded
+    if version != "p2p-precise-1":
+        raise SystemExit(f"{a.report}: a model of sketch version {version}; the depth step d_max/255 "
+                         "measured here is p2p-precise-1's")
     rows = []
     for v in report["views"]:
         if v["bucket"] != a.bucket or v["split"] != split:

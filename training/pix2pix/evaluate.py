@@ -180,6 +180,9 @@ def main(argv=None) -> int:
     if args.model is not None:
         model_path, style, model_id, output = args.model, args.style, args.id or args.model.stem, args.output
         version = args.sketch_version
+        if version is None:
+            print("note: --model without --sketch-version is fed the dataset's own sketch version",
+                  file=sys.stderr)
     else:
         model_path, style, model_id = args.manifest.parent / entry["file"], entry["style"], entry["id"]
         output = entry.get("output", "render")  # a multi-style file has one output per style
@@ -284,7 +287,7 @@ def main(argv=None) -> int:
     sizes = [int(s) for s in args.timing_sizes.split(",") if s.strip()]
     quality = {
         "evaluated_with": "training/pix2pix/evaluate.py",
-        "split": args.split, "size": size, "n_views": len(rows),
+        "split": args.split, "size": size, "n_views": len(rows), "sketch_version": version or D.sketch_version(views),
         **({"inferred_at": args.infer_size, "resize": "Lanczos (PIL)"} if args.infer_size else {}),
         "metric": "scikit-image SSIM (channel_axis=-1, data_range=255) and PSNR vs the teacher render",
         "backend": args.backend,

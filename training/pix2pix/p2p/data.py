@@ -210,8 +210,13 @@ def load_arrays(views: list[View], split: str, source_size: int, size: int, styl
         raise DataError(f"unknown sketch resize mode {sketch_resize!r}")
     wrap = progress or (lambda it, **kw: it)
     foreign = version if views and version not in (None, sketch_version(views)) else None
+    if foreign and sketch_resize == "downscale":
+        raise DataError(f"sketch version {foreign} is drawn from each view's scene.json at every size: "
+                        "--sketch-resize downscale does not apply")
+    # Another version is the CLI's drawing, not a file of the dataset: the binary is part of the key.
+    drawn_by = f"{binary.stat().st_size}:{binary.stat().st_mtime_ns}" if foreign and binary.is_file() else ""
     key_s = _cache_key(views, [split, str(source_size), str(size), "sketch",
-                               sketch_resize if size != source_size and not foreign else "", foreign or ""])
+                               sketch_resize if size != source_size and not foreign else "", foreign or "", drawn_by])
     key_t = _cache_key(views, [split, str(source_size), str(size), style])
     base = cache_dir / f"{split}-{source_size}"
 

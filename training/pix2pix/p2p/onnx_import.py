@@ -162,5 +162,6 @@ def load(spec: str, G: torch.nn.Module) -> dict:
         "wall_s": prov.get("total_train_wall_s", prov.get("train_wall_s", 0.0)),
         "size": (prov.get("data") or {}).get("size"),
         "n_train": (prov.get("data") or {}).get("n_train"),
+        "sketch_version": entries[0].get("sketch_version"),
         "initialised_from": None,
     }

@@ -11,11 +11,11 @@ from .networks import UPSAMPLE_MODES
 from .paths import DEFAULT_RUNS
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
-FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "sketch_version", "ngf", "ndf", "num_downs", "upsample",
+FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
                    "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "lambda_rare", "tune_heads", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
 # Their values in checkpoints written before the option existed.
-BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None, "sketch_version": None}
+BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None}
 
 
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:

@@ -150,6 +150,10 @@ class TrainRun:
             raise Abort(2)
         was = {k: ck["config"].get(k, BEFORE_OPTION.get(k)) for k in FIXED_ON_RESUME}
         changed = {k: (was[k], getattr(args, k)) for k in FIXED_ON_RESUME if was[k] != getattr(args, k)}
+        # The sketches fed, not the option: --sketch-version of the dataset's own changes nothing.
+        versions = (ck["data"].get("sketch_version"), self.data.info["sketch_version"])
+        if versions[0] != versions[1]:
+            changed["sketch_version"] = versions
         if changed:
             self.log.error("--resume: these settings differ from the checkpoint (checkpoint, now): %s", changed)
             raise Abort(2)
@@ -186,7 +190,9 @@ class TrainRun:
         self.model.load_nets(ck)
         self.init = {"checkpoint": str(src), "step": ck["step"], "size": ck["config"]["size"],
                      "wall_s": ck["wall_s"], "n_train": ck["data"]["n_train"],
+                     "sketch_version": ck["data"].get("sketch_version"),
                      "initialised_from": ck.get("init")}  # the whole warm-start chain
+        self._check_warm_version("--init-from")
         (self.dir / "init_from.json").write_text(json.dumps(self.init, indent=2) + "\n")
         self.log.info("initialised G and D from %s (step %d at size %s)", src, ck["step"], ck["config"]["size"])
 
@@ -197,8 +203,22 @@ class TrainRun:
         except onnx_import.OnnxImportError as e:
             self.log.error("--init-from-onnx: %s", e)
             raise Abort(2)
+        self._check_warm_version("--init-from-onnx")
         (self.dir / "init_from.json").write_text(json.dumps(self.init, indent=2) + "\n")
         self.log.info("initialised G from %s (their golden outputs reproduced); D fresh", spec)
+
+    def _check_warm_version(self, option: str) -> None:
+        """Weights trained on another sketch version start a run only as a plain warm start: tuned
+        heads would share a trunk with entries fed another encoding."""
+        was, now = self.init.get("sketch_version"), self.data.info["sketch_version"]
+        if was is None or was == now:
+            return
+        if getattr(self.args, "tune_heads", None):
+            self.log.error("%s: the trunk was trained on sketch version %s, this run feeds %s; --tune-heads "
+                           "needs the trunk's own version", option, was, now)
+            raise Abort(2)
+        self.log.warning("%s: the weights were trained on sketch version %s, this run feeds %s (a warm start "
+                         "across encodings)", option, was, now)
 
     # ---------------------------------------------------------------- steps
 
