@@ -272,17 +272,8 @@ struct RedrawArgs {
     /// Draw in this sketch version (e.g. p2p-near-1) instead of the
     /// scene's own, to train or evaluate a model of another version on the
     /// same views.
-    #[arg(long, value_parser = parse_sketch_version)]
+    #[arg(long, value_parser = SketchMode::parse_version)]
     sketch_version: Option<SketchMode>,
-}
-
-fn parse_sketch_version(v: &str) -> Result<SketchMode, String> {
-    SketchMode::from_version(v).ok_or_else(|| {
-        format!(
-            "unknown sketch version {v:?} (known: {})",
-            SketchMode::versions()
-        )
-    })
 }
 
 /// Failures, with the exit code each maps to.

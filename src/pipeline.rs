@@ -71,12 +71,7 @@ pub fn sketch_scene(
     let (scene, version) = Scene::from_json(scene_json, size).map_err(options)?;
     let mode = match mode {
         Some(m) => m,
-        None => SketchMode::from_version(&version).ok_or_else(|| {
-            options(format!(
-                "unknown sketch_version {version:?} (known: {})",
-                SketchMode::versions()
-            ))
-        })?,
+        None => SketchMode::parse_version(&version).map_err(options)?,
     };
     let sketch = sketch::draw(&scene, mode, layers);
     Ok(Sketched { scene, sketch })

@@ -38,6 +38,16 @@ impl SketchMode {
     pub fn versions() -> String {
         SketchMode::ALL.map(SketchMode::version).join(", ")
     }
+
+    /// [`SketchMode::from_version`], or a message naming the known versions.
+    pub fn parse_version(v: &str) -> Result<SketchMode, String> {
+        SketchMode::from_version(v).ok_or_else(|| {
+            format!(
+                "unknown sketch version {v:?} (known: {})",
+                SketchMode::versions()
+            )
+        })
+    }
 }
 
 /// Red/green code of an element class.

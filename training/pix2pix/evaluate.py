@@ -287,7 +287,7 @@ def main(argv=None) -> int:
     sizes = [int(s) for s in args.timing_sizes.split(",") if s.strip()]
     quality = {
         "evaluated_with": "training/pix2pix/evaluate.py",
-        "split": args.split, "size": size, "n_views": len(rows), "sketch_version": version or D.sketch_version(views),
+        "split": args.split, "size": size, "n_views": len(rows), "sketch_version": D.fed_version(views, version),
         **({"inferred_at": args.infer_size, "resize": "Lanczos (PIL)"} if args.infer_size else {}),
         "metric": "scikit-image SSIM (channel_axis=-1, data_range=255) and PSNR vs the teacher render",
         "backend": args.backend,

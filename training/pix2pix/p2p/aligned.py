@@ -82,7 +82,7 @@ class AlignedData:
         self.steps_per_epoch = max(1, self.n // args.batch_size)
         # What the checkpoints and the manifest record about the data.
         self.info = {"n_train": self.n, "n_val": len(vviews), "split": args.split, "val_split": args.val_split,
-                     "source_size": args.source_size, "size": args.size, "sketch_version": version or D.sketch_version(views),
+                     "source_size": args.source_size, "size": args.size, "sketch_version": D.fed_version(views, version),
                      "sketch_resize": args.sketch_resize if args.size != args.source_size else "none",
                      "data_dir": str(args.data_dir), "view_ids": D.id_ranges([v.id for v in views])}
 

@@ -144,6 +144,11 @@ def sketch_version(views: list[View]) -> str:
     return views[0].meta["sketch_version"]
 
 
+def fed_version(views: list[View], version: str | None) -> str:
+    """The sketch version a model is fed: `version`, or by default the views' own."""
+    return version or sketch_version(views)
+
+
 def _load_rgb(path: Path, size: int | None = None) -> np.ndarray:
     img = Image.open(path).convert("RGB")
     if size is not None and img.size != (size, size):
@@ -209,12 +214,15 @@ def load_arrays(views: list[View], split: str, source_size: int, size: int, styl
     if sketch_resize not in ("native", "downscale"):
         raise DataError(f"unknown sketch resize mode {sketch_resize!r}")
     wrap = progress or (lambda it, **kw: it)
-    foreign = version if views and version not in (None, sketch_version(views)) else None
+    foreign = version if views and fed_version(views, version) != sketch_version(views) else None
     if foreign and sketch_resize == "downscale":
         raise DataError(f"sketch version {foreign} is drawn from each view's scene.json at every size: "
                         "--sketch-resize downscale does not apply")
     # Another version is the CLI's drawing, not a file of the dataset: the binary is part of the key.
-    drawn_by = f"{binary.stat().st_size}:{binary.stat().st_mtime_ns}" if foreign and binary.is_file() else ""
+    drawn_by = ""
+    if foreign and binary.is_file():
+        st = binary.stat()
+        drawn_by = f"{st.st_size}:{st.st_mtime_ns}"
     key_s = _cache_key(views, [split, str(source_size), str(size), "sketch",
                                sketch_resize if size != source_size and not foreign else "", foreign or "", drawn_by])
     key_t = _cache_key(views, [split, str(source_size), str(size), style])
