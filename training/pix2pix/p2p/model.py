@@ -193,7 +193,8 @@ class Pix2Pix:
                             self.amp, self.lambda_l1, self.lambda_gan, self.lambda_ssim,
                             self.lambda_grad, self.lambda_rare)
         self.sched_G.step()
-        self.sched_D.step()
+        if self.lambda_gan > 0:  # without a GAN term D never steps (and torch warns about its schedule)
+            self.sched_D.step()
         return losses
 
     def state_dicts(self) -> dict:
