@@ -69,6 +69,24 @@ fn bench(c: &mut Criterion) {
     c.bench_function("5iy4_1024_draw_only", |b| {
         b.iter(|| sketch::draw(&scene, SketchMode::Precise, &Layers::default()))
     });
+    // p2p-surface-1 (depth-tested per pixel, no front-to-back skipping),
+    // fitted and in a close-up.
+    let close = Scene::build(
+        &s.frames[0],
+        &Viewport::parse(r#"{"dist": 60}"#).unwrap(),
+        1024,
+    );
+    for (name, sc) in [
+        ("5iy4_1024_surface", &scene),
+        ("5iy4_1024_dist60_surface", &close),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| sketch::draw(sc, SketchMode::Surface, &Layers::default()))
+        });
+    }
+    c.bench_function("5iy4_1024_dist60_draw_only", |b| {
+        b.iter(|| sketch::draw(&close, SketchMode::Precise, &Layers::default()))
+    });
     c.bench_function("5iy4_1024_with_simple", |b| {
         b.iter(|| sketch::draw(&scene, SketchMode::Precise, &Layers::simple()))
     });
@@ -108,6 +126,15 @@ fn bench(c: &mut Criterion) {
             pipeline::sketch(&big, 0, &fit, 1024, SketchMode::Precise, &Layers::default()).unwrap()
         })
     });
+    g.bench_function(
+        format!("{}_atoms_1024_fit_surface", big.frames[0].len()),
+        |b| {
+            b.iter(|| {
+                pipeline::sketch(&big, 0, &fit, 1024, SketchMode::Surface, &Layers::default())
+                    .unwrap()
+            })
+        },
+    );
     g.finish();
 }
 

@@ -251,7 +251,8 @@ struct SketchArgs {
     #[arg(long)]
     scene_out: Option<PathBuf>,
     /// Sketch encoding: precise (this project's models), near (depth from the nearest
-    /// atom surface: a candidate) or compat (the original's quirks).
+    /// atom surface: a candidate), surface (the visible sphere surfaces, depth-tested
+    /// per pixel: a candidate) or compat (the original's quirks).
     #[arg(long, value_enum, default_value_t = SketchMode::default())]
     mode: SketchMode,
 }

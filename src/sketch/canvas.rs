@@ -26,10 +26,8 @@ pub(super) struct Canvas {
     pub rows: usize,
     color: Vec<[f32; 3]>,
     transmittance: Vec<f32>,
-    /// Words of `opaque` per row.
-    words_per_row: usize,
-    /// Bit x of row y set once pixel (x, y) is opaque.
-    opaque: Vec<u64>,
+    /// Set once a pixel is opaque.
+    opaque: PixelBits,
     /// Per selection group tracked (one plane of the band each), the
     /// visible coverage credited to it: what of each pixel the group's
     /// atoms cover in front of everything else.
@@ -51,18 +49,83 @@ fn word_mask(w: usize, lo: usize, hi: usize) -> u64 {
     upto & (u64::MAX << start)
 }
 
+/// A bit per pixel of a band, set once nothing drawn later can change the
+/// pixel, so that finished runs are skipped a word at a time.
+pub(super) struct PixelBits {
+    words_per_row: usize,
+    /// Bit x of row y: pixel (x, y) of the band.
+    words: Vec<u64>,
+}
+
+impl PixelBits {
+    pub(super) fn new(width: usize) -> PixelBits {
+        let words_per_row = width.div_ceil(WORD_BITS);
+        PixelBits {
+            words_per_row,
+            words: vec![0; words_per_row * BAND_ROWS],
+        }
+    }
+
+    pub(super) fn clear(&mut self) {
+        self.words.fill(0);
+    }
+
+    #[inline(always)]
+    pub(super) fn set(&mut self, row: usize, x: usize) {
+        self.words[row * self.words_per_row + x / WORD_BITS] |= 1u64 << (x % WORD_BITS);
+    }
+
+    /// Whether every pixel of the half-open box (band rows) is set.
+    pub(super) fn all_set(&self, x0: usize, x1: usize, row0: usize, row1: usize) -> bool {
+        if x0 >= x1 {
+            return true;
+        }
+        (row0..row1).all(|row| {
+            let words = &self.words[row * self.words_per_row..];
+            (x0 / WORD_BITS..=(x1 - 1) / WORD_BITS).all(|w| {
+                let want = word_mask(w, x0, x1);
+                words[w] & want == want
+            })
+        })
+    }
+
+    /// The words of a row that hold pixels [lo, hi) (lo < hi).
+    #[inline(always)]
+    pub(super) fn words(lo: usize, hi: usize) -> std::ops::RangeInclusive<usize> {
+        lo / WORD_BITS..=(hi - 1) / WORD_BITS
+    }
+
+    /// The pixels of word `w` of band row `row` in [lo, hi) that are not
+    /// set, as they stand now.
+    #[inline(always)]
+    pub(super) fn unset(
+        &self,
+        row: usize,
+        w: usize,
+        lo: usize,
+        hi: usize,
+    ) -> impl Iterator<Item = usize> + use<> {
+        let mut open = !self.words[row * self.words_per_row + w] & word_mask(w, lo, hi);
+        std::iter::from_fn(move || {
+            (open != 0).then(|| {
+                let x = w * WORD_BITS + open.trailing_zeros() as usize;
+                open &= open - 1;
+                x
+            })
+        })
+    }
+}
+
 impl Canvas {
     /// A canvas `width` pixels wide that tracks `groups` selection groups.
     pub(super) fn new(width: usize, groups: usize) -> Canvas {
-        let words_per_row = width.div_ceil(WORD_BITS);
         Canvas {
             width,
             first_row: 0,
             rows: 0,
             color: vec![[0.0; 3]; width * BAND_ROWS],
             transmittance: vec![1.0; width * BAND_ROWS],
-            words_per_row,
-            opaque: vec![0; words_per_row * BAND_ROWS],
+            opaque: PixelBits::new(width),
             group_cover: vec![0.0; width * BAND_ROWS * groups],
         }
     }
@@ -73,7 +136,7 @@ impl Canvas {
         self.rows = rows;
         self.color.fill([0.0; 3]);
         self.transmittance.fill(1.0);
-        self.opaque.fill(0);
+        self.opaque.clear();
         self.group_cover.fill(0.0);
     }
 
@@ -102,7 +165,7 @@ impl Canvas {
         // so the pixel can be skipped from now on.
         if rest < OPAQUE_BELOW {
             self.transmittance[i] = 0.0;
-            self.opaque[row * self.words_per_row + x / WORD_BITS] |= 1u64 << (x % WORD_BITS);
+            self.opaque.set(row, x);
         } else {
             self.transmittance[i] = rest;
         }
@@ -121,16 +184,7 @@ impl Canvas {
     /// within the band) is already opaque.
     pub(super) fn all_opaque(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> bool {
         let (row0, row1) = (y0 - self.first_row, y1 - self.first_row);
-        if x0 >= x1 {
-            return true;
-        }
-        (row0..row1).all(|row| {
-            let words = &self.opaque[row * self.words_per_row..];
-            (x0 / WORD_BITS..=(x1 - 1) / WORD_BITS).all(|w| {
-                let want = word_mask(w, x0, x1);
-                words[w] & want == want
-            })
-        })
+        self.opaque.all_set(x0, x1, row0, row1)
     }
 
     /// Calls `f(canvas, x)` for the pixels of band row `row` in [lo, hi)
@@ -146,11 +200,8 @@ impl Canvas {
         if lo >= hi {
             return;
         }
-        for w in lo / WORD_BITS..=(hi - 1) / WORD_BITS {
-            let mut open = !self.opaque[row * self.words_per_row + w] & word_mask(w, lo, hi);
-            while open != 0 {
-                let x = w * WORD_BITS + open.trailing_zeros() as usize;
-                open &= open - 1;
+        for w in PixelBits::words(lo, hi) {
+            for x in self.opaque.unset(row, w, lo, hi) {
                 f(self, x);
             }
         }
@@ -191,7 +242,7 @@ impl Canvas {
 /// vectorises (a saturating `as u8` does not; it was 20% of the sketch
 /// time).
 #[inline(always)]
-fn to_byte(v: f32) -> u8 {
+pub(super) fn to_byte(v: f32) -> u8 {
     // max/min (not clamp) also map NaN to 0: always in range.
     #[allow(clippy::manual_clamp)]
     let x = (v + 0.5).max(0.0).min(MAX_LEVEL);

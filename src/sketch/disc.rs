@@ -113,7 +113,7 @@ impl Disc {
         let mut colors = [[0.0; 3]; 3];
         for (k, (fraction, lift)) in DISC_FRACTIONS.iter().zip(SURFACE_LIFTS).enumerate() {
             let (radius, depth) = match mode {
-                SketchMode::Precise | SketchMode::Near => {
+                SketchMode::Precise | SketchMode::Near | SketchMode::Surface => {
                     (fraction * atom.radius_px, atom.depth - atom.vdw * lift)
                 }
                 SketchMode::Compat => (
@@ -125,7 +125,7 @@ impl Disc {
             colors[k] = [red, green, quantize_level(scale.level(depth))];
         }
         let (cx, cy) = match mode {
-            SketchMode::Precise | SketchMode::Near => (atom.u, atom.v),
+            SketchMode::Precise | SketchMode::Near | SketchMode::Surface => (atom.u, atom.v),
             SketchMode::Compat => (atom.u.trunc(), atom.v.trunc()),
         };
         Disc {

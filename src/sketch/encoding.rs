@@ -15,17 +15,25 @@ pub enum SketchMode {
     Precise,
     /// Precise geometry, blue measured from the nearest atom surface.
     Near,
+    /// The visible sphere surfaces, depth-tested per pixel; `Near`'s blue.
+    Surface,
     Compat,
 }
 
 impl SketchMode {
-    pub const ALL: [SketchMode; 3] = [SketchMode::Precise, SketchMode::Near, SketchMode::Compat];
+    pub const ALL: [SketchMode; 4] = [
+        SketchMode::Precise,
+        SketchMode::Near,
+        SketchMode::Surface,
+        SketchMode::Compat,
+    ];
 
     /// The string a model's manifest entry records.
     pub fn version(self) -> &'static str {
         match self {
             SketchMode::Precise => "p2p-precise-1",
             SketchMode::Near => "p2p-near-1",
+            SketchMode::Surface => "p2p-surface-1",
             SketchMode::Compat => "p2p-compat-1",
         }
     }
@@ -68,7 +76,7 @@ pub fn element_code(class: ElementClass) -> (u8, u8) {
 /// The top colour level (the farthest atom centre's blue).
 pub(super) const MAX_LEVEL: f32 = 255.0;
 
-/// `Near`'s shortest depth span (Å): a shallow scene (a ligand, a thin
+/// `Near`'s (and `Surface`'s) shortest depth span (Å): a shallow scene (a ligand, a thin
 /// slab) keeps a depth scale instead of spreading a few Å over every
 /// level. It is the teacher's `fog_min_span` (training/teacher/styles.py),
 /// so that `Near`'s blue is the coordinate of the teacher's fog.
@@ -83,7 +91,7 @@ pub(super) struct DepthScale {
 
 impl DepthScale {
     /// The scale of a scene whose farthest atom centre is at `d_max` and
-    /// nearest atom surface at `d_near` (needed by `Near` only, so given
+    /// nearest atom surface at `d_near` (needed by `Near` and `Surface` only, so given
     /// lazily: it costs a pass over the atoms).
     pub(super) fn new(mode: SketchMode, d_max: f32, d_near: impl FnOnce() -> f32) -> DepthScale {
         match mode {
@@ -91,7 +99,7 @@ impl DepthScale {
                 origin: 0.0,
                 per_angstrom: MAX_LEVEL / d_max,
             },
-            SketchMode::Near => {
+            SketchMode::Near | SketchMode::Surface => {
                 let origin = d_near().clamp(0.0, d_max);
                 DepthScale {
                     origin,

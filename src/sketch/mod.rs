@@ -4,7 +4,7 @@
 //! (B = 255·d/d_max in `Precise` and `Compat`: near is dark, as in the
 //! original code). Pixels are composited in floating point and rounded once.
 //!
-//! Three modes, versioned so a model is never fed a sketch it was not
+//! Four modes, versioned so a model is never fed a sketch it was not
 //! trained on:
 //! - `Precise` (this project's models): sub-pixel centres and radii, the
 //!   gradient's depth offsets in Å (vdw·√(1−f²)) and the outline drawn just
@@ -14,6 +14,10 @@
 //!   from the nearest atom surface instead of the camera, over
 //!   max(d_max − d_near, 40 Å): the coordinate of the teacher's fog, and
 //!   finer depth steps in close-ups.
+//! - `Surface` (a candidate encoding): the visible sphere surfaces,
+//!   depth-tested per pixel (blue = the surface's depth on `Near`'s scale),
+//!   so overlapping atoms meet where their spheres intersect instead of at
+//!   the nearer disc's rim; the simple variant and coverage are `Near`'s.
 //! - `Compat` (the original's quirks): centres truncated to integers, disc
 //!   radii floored, depth offsets taken in pixels, the outline stroked on
 //!   the disc edge. For original-style models.
@@ -27,6 +31,7 @@
 //!   back, with the opacity bitmask that skips hidden pixels.
 //! - `raster.rs`: bins atoms into bands, paints the bands in parallel and
 //!   paints one disc into a band.
+//! - `surface.rs`: `Surface`'s per-pixel depth test over one band.
 //! - `tests.rs`: pixels of small scenes against hand-computed values.
 
 use image::{GrayImage, RgbImage};
@@ -37,6 +42,7 @@ mod canvas;
 mod disc;
 mod encoding;
 mod raster;
+mod surface;
 #[cfg(test)]
 mod tests;
 

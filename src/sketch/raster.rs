@@ -6,8 +6,11 @@ use image::{GrayImage, RgbImage};
 use rayon::prelude::*;
 
 use super::canvas::{BAND_ROWS, Canvas};
-use super::disc::{self, Disc, ProjectedAtom, REACH_PAST_RADIUS, coverage, square_or_never};
+use super::disc::{
+    self, Disc, EDGE_HALF_WIDTH, ProjectedAtom, REACH_PAST_RADIUS, coverage, square_or_never,
+};
 use super::encoding::DepthScale;
+use super::surface::SurfaceBand;
 use super::{Layers, Sketch, SketchMode};
 use crate::scene::Scene;
 
@@ -159,18 +162,22 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
         .collect();
     // Bands are independent: draw them in parallel, each worker reusing
     // its canvases.
+    let surface = mode == SketchMode::Surface;
     outs.into_par_iter().enumerate().for_each_init(
         || {
             (
                 Canvas::new(size, 0),
                 simple.then(|| Canvas::new(size, group_count)),
                 Vec::new(),
+                surface.then(|| SurfaceBand::new(size)),
             )
         },
-        |(full, simple_canvas, band_atoms), (band, mut out)| {
+        |(full, simple_canvas, band_atoms, surface_band), (band, mut out)| {
             let first_row = band * BAND_ROWS;
             let rows = (size - first_row).min(BAND_ROWS);
-            full.reset(first_row, rows);
+            if !surface {
+                full.reset(first_row, rows);
+            }
             if let Some(canvas) = simple_canvas.as_mut() {
                 canvas.reset(first_row, rows);
             }
@@ -182,13 +189,25 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
             band_atoms.clear();
             band_atoms.extend(bins.band(band).iter().map(|&i| atoms[i as usize]));
             radsort::sort_by_key(band_atoms, |a: &ProjectedAtom| a.depth);
-            for a in band_atoms.iter() {
-                let disc = Disc::new(a, scale, mode);
-                paint_disc(&disc, a.group, full, simple_canvas.as_mut());
-            }
-            full.write_into(out.full);
-            if let Some(o) = out.coverage {
-                full.write_coverage_into(o);
+            if let Some(sb) = surface_band.as_mut() {
+                sb.reset(first_row, rows);
+                let largest_vdw = band_atoms.iter().map(|a| a.vdw).fold(0.0, f32::max);
+                for (k, a) in band_atoms.iter().enumerate() {
+                    let disc = Disc::new(a, scale, mode);
+                    let band = (first_row, rows, size);
+                    let simple = simple_canvas.as_mut();
+                    paint_surface_atom(k as u32, a, &disc, sb, simple, band, largest_vdw);
+                }
+                sb.write_into(band_atoms, scale, out.full, out.coverage);
+            } else {
+                for a in band_atoms.iter() {
+                    let disc = Disc::new(a, scale, mode);
+                    paint_disc(&disc, a.group, full, simple_canvas.as_mut());
+                }
+                full.write_into(out.full);
+                if let Some(o) = out.coverage {
+                    full.write_coverage_into(o);
+                }
             }
             if let Some(canvas) = simple_canvas.as_ref() {
                 if let Some(o) = out.simple {
@@ -247,14 +266,64 @@ fn paint_disc(disc: &Disc, group: u8, full: &mut Canvas, mut simple: Option<&mut
             }
         });
         if let Some(canvas) = simple.as_deref_mut() {
-            canvas.for_each_open(row, lo, hi, |canvas: &mut Canvas, x: usize| {
-                let dx = x as f32 + 0.5 - disc.cx;
-                let alpha = coverage(disc.radii[0], (dx * dx + dy_sq).sqrt());
-                let shown = canvas.add_under(x, row, disc.colors[0].map(|v| v * alpha), alpha);
-                if group != 0 {
-                    canvas.credit(x, row, group, shown);
-                }
-            });
+            paint_simple_row(disc, group, canvas, row, (lo, hi), dy_sq);
+        }
+    }
+}
+
+/// The simple variant's part of band row `row`: the largest disc, over
+/// the pixels [lo, hi) of its footprint.
+#[inline(always)]
+fn paint_simple_row(
+    disc: &Disc,
+    group: u8,
+    canvas: &mut Canvas,
+    row: usize,
+    (lo, hi): (usize, usize),
+    dy_sq: f32,
+) {
+    canvas.for_each_open(row, lo, hi, |canvas: &mut Canvas, x: usize| {
+        let dx = x as f32 + 0.5 - disc.cx;
+        let alpha = coverage(disc.radii[0], (dx * dx + dy_sq).sqrt());
+        let shown = canvas.add_under(x, row, disc.colors[0].map(|v| v * alpha), alpha);
+        if group != 0 {
+            canvas.credit(x, row, group, shown);
+        }
+    });
+}
+
+/// `Surface`: atom `k` of the band into the depth-tested full band, and
+/// its largest disc into the simple canvas as the other modes draw it.
+fn paint_surface_atom(
+    k: u32,
+    atom: &ProjectedAtom,
+    disc: &Disc,
+    band: &mut SurfaceBand,
+    simple: Option<&mut Canvas>,
+    (first_row, rows, width): (usize, usize, usize),
+    largest_vdw: f32,
+) {
+    let outer = atom.radius_px + EDGE_HALF_WIDTH;
+    let band_end = first_row + rows;
+    let y0 = floor_clamped(atom.v - outer, band_end).max(first_row);
+    let y1 = ceil_clamped(atom.v + outer, band_end).max(first_row);
+    let span = |y: usize| {
+        let dy = y as f32 + 0.5 - atom.v;
+        pixel_span(atom.u, (outer * outer - dy * dy).max(0.0).sqrt(), width)
+    };
+    let cols = (
+        floor_clamped(atom.u - outer, width),
+        ceil_clamped(atom.u + outer, width),
+    );
+    band.add(k, atom, (y0..y1, cols), span, largest_vdw);
+    if let Some(canvas) = simple {
+        let outer_sq = outer * outer;
+        for y in y0..y1 {
+            let dy = y as f32 + 0.5 - disc.cy;
+            let dy_sq = dy * dy;
+            if dy_sq < outer_sq {
+                paint_simple_row(disc, atom.group, canvas, y - first_row, span(y), dy_sq);
+            }
         }
     }
 }

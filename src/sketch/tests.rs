@@ -202,6 +202,76 @@ fn near_measures_blue_from_the_nearest_surface() {
     assert_eq!(px(&precise, 663, 512), [255, 255, 255]);
 }
 
+/// `Surface` shows each pixel's nearest sphere surface. One carbon as in
+/// `one_atom_hand_computed` (r = 12.000 px about (512, 512), d = 200.9458
+/// Å): d_near = d − 1.7, the span is the 40 Å floor, so blue =
+/// 255·1.7·(1 − √(1 − (ρ/r)²))/40 at ρ px from the centre.
+#[test]
+fn surface_blue_is_the_sphere_surface_depth() {
+    let s = scene(1024, vec![atom("C", 0.0, 0.0, 200.9458)]);
+    let layers = Layers {
+        coverage: true,
+        ..Layers::simple()
+    };
+    let sk = draw(&s, SketchMode::Surface, &layers);
+    let img = &sk.full;
+    // ρ = 0.71 px: 0.019 → 0 (Near: the flat core disc, 255·1.7·(1 − √(8/9))/40 = 0.62 → 1).
+    assert_eq!(px(img, 512, 512), [255, 255, 0]);
+    // ρ = √(6.5² + 0.5²) = 6.519 px: 255·1.7·(1 − 0.8396)/40 = 1.74 → 2.
+    assert_eq!(px(img, 518, 512), [255, 255, 2]);
+    // ρ = 9.51 px: 255·1.7·(1 − 0.6099)/40 = 4.23 → 4 (Near: the outer disc, 10.84 → 11).
+    assert_eq!(px(img, 521, 512), [255, 255, 4]);
+    // 11.51 px out: the outline (grey 11), covered 0.989 → 10.9 → 11.
+    assert_eq!(px(img, 523, 512), [11, 11, 11]);
+    assert_eq!(px(img, 524, 512), [0, 0, 0]);
+    // The footprint, coverage and simple variant are Near's.
+    let near = draw(&s, SketchMode::Near, &layers);
+    assert_eq!(sk.coverage, near.coverage);
+    assert_eq!(sk.simple, near.simple);
+    for (a, b) in img.pixels().zip(near.full.pixels()) {
+        assert_eq!(a.0 == [0, 0, 0], b.0 == [0, 0, 0]);
+    }
+}
+
+/// Two overlapping atoms at about the same depth: the painted modes give
+/// the nearer centre its whole disc, `Surface` splits them where their
+/// spheres meet (near the midpoint, x ≈ 512), whatever the input order.
+#[test]
+fn surface_splits_overlapping_atoms_where_the_spheres_meet() {
+    // N 1.55 Å at x = −0.75 (u = 501.4, r = 22.0 px), O 1.52 Å at x = 0.75,
+    // 0.01 Å farther (u = 522.6, r = 21.6 px).
+    let (n, o) = (atom("N", -0.75, 0.0, 100.0), atom("O", 0.75, 0.0, 100.01));
+    let a = draw(
+        &scene(1024, vec![n, o]),
+        SketchMode::Surface,
+        &Layers::default(),
+    )
+    .full;
+    let b = draw(
+        &scene(1024, vec![o, n]),
+        SketchMode::Surface,
+        &Layers::default(),
+    )
+    .full;
+    assert_eq!(a, b);
+    let painted = draw(
+        &scene(1024, vec![n, o]),
+        SketchMode::Near,
+        &Layers::default(),
+    )
+    .full;
+    // x = 515.5: 14.1 px from N (ρ/r = 0.64: z = 100 − 1.55·0.77 = 98.81),
+    // 7.1 px from O (ρ/r = 0.33: z = 100.01 − 1.52·0.94 = 98.58): O's.
+    assert_eq!(px(&a, 515, 512)[..2], [0, 255]);
+    assert_eq!(px(&painted, 515, 512)[..2], [255, 0]);
+    // Mirrored, x = 508.5: N's (98.53 against 98.86) in both.
+    assert_eq!(px(&a, 508, 512)[..2], [255, 0]);
+    assert_eq!(px(&painted, 508, 512)[..2], [255, 0]);
+    // Each side's blue grows away from the seam: the surface recedes towards each rim.
+    assert!(px(&a, 505, 512)[2] < px(&a, 490, 512)[2]);
+    assert!(px(&a, 525, 512)[2] < px(&a, 540, 512)[2]);
+}
+
 /// The coverage layer is each pixel's anti-aliased area coverage, exactly
 /// as the disc is drawn: for one atom, clamp(r − d + ½) at every pixel,
 /// and nonzero exactly where the sketch is.

@@ -40,14 +40,20 @@ def test_another_sketch_version_is_redrawn_from_the_scene(tmp_path, sketch_bin, 
     own, _ = D.load_arrays(views, "train", SIZE, SIZE, "chalk", **load)
     same, _ = D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-precise-1", **load)
     near, _ = D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-near-1", **load)
+    surface, _ = D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-surface-1", **load)
     for i, v in enumerate(views):
         assert np.array_equal(own[i], np.asarray(Image.open(v.dir / "sketch.png").convert("RGB")))
         assert np.array_equal(D.redraw_sketch(v, SIZE, sketch_bin, "p2p-near-1"), near[i])
         # The same discs with depth from the nearest surface instead of the camera: every blue
         # (and outline grey) is at most the camera depth's.
         assert (near[i] <= own[i]).all() and not np.array_equal(near[i], own[i])
+        # The visible sphere surfaces: other colours where atoms overlap, the same footprint
+        # (up to the faintest anti-aliased rim pixels, where overlapping edges add up in near).
+        assert np.array_equal(D.redraw_sketch(v, SIZE, sketch_bin, "p2p-surface-1"), surface[i])
+        assert not np.array_equal(surface[i], near[i])
+        assert ((surface[i].max(-1) > 0) != (near[i].max(-1) > 0)).mean() < 1e-3
     assert np.array_equal(own, same)
-    assert len(list((cache / f"train-{SIZE}").glob("sketch-*.npy"))) == 2  # own version once, near apart
+    assert len(list((cache / f"train-{SIZE}").glob("sketch-*.npy"))) == 3  # own version once, the others apart
 
     with pytest.raises(D.DataError, match="known: p2p-precise-1"):
         D.load_arrays(views, "train", SIZE, SIZE, "chalk", version="p2p-bogus-1", cache_dir=tmp_path / "c2",

@@ -44,10 +44,11 @@ eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi
 # pixels weighted 1 + N), ganN (PatchGAN; "gan" alone is the paper's weight 1),
 # nodrop (no dropout in the generator's inner decoder blocks: the trained
 # network is then the served one) and nojitter (no resize-and-crop jitter: the
-# targets keep the teacher's pixels) and near (sketches of version p2p-near-1, depth
-# from the nearest atom surface, redrawn from each view's scene.json), e.g.
+# targets keep the teacher's pixels), near (sketches of version p2p-near-1, depth
+# from the nearest atom surface, redrawn from each view's scene.json) and surface
+# (version p2p-surface-1: the visible sphere surfaces, depth-tested per pixel), e.g.
 # l1_ssim50_grad100, l1_ssim50_gan0.1, l1_ssim50_rare10, l1_ssim50_nodrop,
-# l1_ssim50_nojitter, l1_ssim50_nojitter_near.
+# l1_ssim50_nojitter, l1_ssim50_nojitter_near, l1_ssim50_nojitter_surface.
 args_of() {
     local gan=0 term args=""
     IFS=_ read -ra terms <<<"$1"
@@ -60,9 +61,10 @@ args_of() {
             nodrop) args+=" --no-dropout" ;;
             nojitter) args+=" --jitter 1" ;;
             near) args+=" --sketch-version p2p-near-1" ;;
+            surface) args+=" --sketch-version p2p-surface-1" ;;
             gan) gan=1 ;;
             gan[0-9]*) gan="${term#gan}" ;;
-            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop, nojitter, near)" >&2; return 1 ;;
+            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop, nojitter, near, surface)" >&2; return 1 ;;
         esac
     done
     echo "--lambda-gan $gan$args"
