@@ -69,8 +69,8 @@ fn bench(c: &mut Criterion) {
     c.bench_function("5iy4_1024_draw_only", |b| {
         b.iter(|| sketch::draw(&scene, SketchMode::Precise, &Layers::default()))
     });
-    // p2p-surface-1 (depth-tested per pixel, no front-to-back skipping),
-    // fitted and in a close-up.
+    // p2p-surface-1 (depth-tested per pixel: a hidden atom is skipped only
+    // where the pixels it covers have settled), fitted and in a close-up.
     let close = Scene::build(
         &s.frames[0],
         &Viewport::parse(r#"{"dist": 60}"#).unwrap(),

@@ -252,7 +252,7 @@ struct SketchArgs {
     scene_out: Option<PathBuf>,
     /// Sketch encoding: precise (this project's models), near (depth from the nearest
     /// atom surface: a candidate), surface (the visible sphere surfaces, depth-tested
-    /// per pixel: a candidate) or compat (the original's quirks).
+    /// per pixel: a candidate, the next training round's) or compat (the original's quirks).
     #[arg(long, value_enum, default_value_t = SketchMode::default())]
     mode: SketchMode,
 }

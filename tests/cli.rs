@@ -123,6 +123,22 @@ fn sketch_writes_scene_json_matching_the_image() {
     let near = image::open(&near).unwrap().to_rgb8();
     assert_ne!(near, img);
     assert!(near.as_raw().iter().zip(img.as_raw()).all(|(a, b)| a <= b));
+    // p2p-surface-1: the same scale, other colours where atoms overlap, the
+    // same background.
+    let surface = dir.path().join("surface.png");
+    let o = redraw(&surface, &["--sketch-version", "p2p-surface-1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let surface = image::open(&surface).unwrap().to_rgb8();
+    assert_ne!(surface, near);
+    let black = |p: &image::Rgb<u8>| p.0 == [0, 0, 0];
+    let differ = surface
+        .pixels()
+        .zip(near.pixels())
+        .filter(|(a, b)| black(a) != black(b));
+    assert!(
+        differ.count() * 100 < (128 * 128),
+        "the footprints agree but for rim pixels"
+    );
     let o = redraw(&again, &["--sketch-version", "p2p-precise-9"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

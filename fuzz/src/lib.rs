@@ -238,11 +238,7 @@ pub fn sketch(data: &[u8]) {
 
 fn sketch_arbitrary(u: &mut Unstructured) -> ArbResult<()> {
     let size = u.int_in_range(16u32..=128)?;
-    let mode = if u.arbitrary()? {
-        SketchMode::Compat
-    } else {
-        SketchMode::Precise
-    };
+    let mode = *u.choose(&SketchMode::ALL)?;
     let by_hand: bool = u.arbitrary()?;
     let (simple, coverage) = (u.arbitrary()?, u.arbitrary()?);
     let group_count = u.int_in_range(0usize..=4)?;

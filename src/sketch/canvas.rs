@@ -1,5 +1,6 @@
 //! One band of image rows in floating point, composited front to back,
-//! with a bit per pixel marking the pixels that are already opaque.
+//! with a bit per pixel marking the pixels that are already opaque, and
+//! that bitmask (`PixelBits`), which `surface.rs` uses for settled pixels.
 
 use super::encoding::MAX_LEVEL;
 
@@ -49,8 +50,9 @@ fn word_mask(w: usize, lo: usize, hi: usize) -> u64 {
     upto & (u64::MAX << start)
 }
 
-/// A bit per pixel of a band, set once nothing drawn later can change the
-/// pixel, so that finished runs are skipped a word at a time.
+/// A bit per pixel of a band, set once what is drawn later no longer
+/// counts there (an opaque pixel: less than half a level; a settled
+/// surface: nothing), so that finished runs are skipped a word at a time.
 pub(super) struct PixelBits {
     words_per_row: usize,
     /// Bit x of row y: pixel (x, y) of the band.

@@ -8,7 +8,7 @@ use crate::scene::Scene;
 
 /// Radii of the three gradient discs as fractions of the atom's, largest
 /// first.
-const DISC_FRACTIONS: [f32; 3] = [1.0, 2.0 / 3.0, 1.0 / 3.0];
+pub(super) const DISC_FRACTIONS: [f32; 3] = [1.0, 2.0 / 3.0, 1.0 / 3.0];
 /// How much nearer than the atom centre each disc's depth is, in radii:
 /// the sphere's surface above the disc edge, √(1 − f²) for f in
 /// `DISC_FRACTIONS`. Six decimals as in the original; the correctly
@@ -20,7 +20,7 @@ const SURFACE_LIFTS: [f32; 3] = [0.0, 0.745_356, 0.942_809];
 /// over the one pixel centred on it.
 pub(super) const EDGE_HALF_WIDTH: f32 = 0.5;
 /// Width of the outline (px).
-const OUTLINE_WIDTH: f32 = 1.0;
+pub(super) const OUTLINE_WIDTH: f32 = 1.0;
 /// Farthest any footprint reaches past the projected radius: the compat
 /// outline's outer ramp plus under a pixel of centre truncation.
 pub(super) const REACH_PAST_RADIUS: f32 = OUTLINE_WIDTH / 2.0 + EDGE_HALF_WIDTH + 1.0;

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::ElementClass;
 
-/// How atoms are drawn; see the module doc of `sketch` for the two modes.
+/// How atoms are drawn; see the module doc of `sketch` for the modes.
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
 )]

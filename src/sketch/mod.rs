@@ -14,10 +14,11 @@
 //!   from the nearest atom surface instead of the camera, over
 //!   max(d_max − d_near, 40 Å): the coordinate of the teacher's fog, and
 //!   finer depth steps in close-ups.
-//! - `Surface` (a candidate encoding): the visible sphere surfaces,
-//!   depth-tested per pixel (blue = the surface's depth on `Near`'s scale),
-//!   so overlapping atoms meet where their spheres intersect instead of at
-//!   the nearer disc's rim; the simple variant and coverage are `Near`'s.
+//! - `Surface` (a candidate encoding, the next training round's): the
+//!   visible sphere surfaces, depth-tested per pixel (blue = the surface's
+//!   depth on `Near`'s scale), so overlapping atoms meet where their
+//!   spheres intersect instead of at the nearer disc's rim; the simple
+//!   variant is `Near`'s, the coverage each pixel's largest atom coverage.
 //! - `Compat` (the original's quirks): centres truncated to integers, disc
 //!   radii floored, depth offsets taken in pixels, the outline stroked on
 //!   the disc edge. For original-style models.

@@ -166,18 +166,15 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
     outs.into_par_iter().enumerate().for_each_init(
         || {
             (
-                Canvas::new(size, 0),
+                (!surface).then(|| Canvas::new(size, 0)),
+                surface.then(|| SurfaceBand::new(size)),
                 simple.then(|| Canvas::new(size, group_count)),
                 Vec::new(),
-                surface.then(|| SurfaceBand::new(size)),
             )
         },
-        |(full, simple_canvas, band_atoms, surface_band), (band, mut out)| {
+        |(full, surface_band, simple_canvas, band_atoms), (band, mut out)| {
             let first_row = band * BAND_ROWS;
             let rows = (size - first_row).min(BAND_ROWS);
-            if !surface {
-                full.reset(first_row, rows);
-            }
             if let Some(canvas) = simple_canvas.as_mut() {
                 canvas.reset(first_row, rows);
             }
@@ -189,17 +186,8 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
             band_atoms.clear();
             band_atoms.extend(bins.band(band).iter().map(|&i| atoms[i as usize]));
             radsort::sort_by_key(band_atoms, |a: &ProjectedAtom| a.depth);
-            if let Some(sb) = surface_band.as_mut() {
-                sb.reset(first_row, rows);
-                let largest_vdw = band_atoms.iter().map(|a| a.vdw).fold(0.0, f32::max);
-                for (k, a) in band_atoms.iter().enumerate() {
-                    let disc = Disc::new(a, scale, mode);
-                    let band = (first_row, rows, size);
-                    let simple = simple_canvas.as_mut();
-                    paint_surface_atom(k as u32, a, &disc, sb, simple, band, largest_vdw);
-                }
-                sb.write_into(band_atoms, scale, out.full, out.coverage);
-            } else {
+            if let Some(full) = full.as_mut() {
+                full.reset(first_row, rows);
                 for a in band_atoms.iter() {
                     let disc = Disc::new(a, scale, mode);
                     paint_disc(&disc, a.group, full, simple_canvas.as_mut());
@@ -208,6 +196,16 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
                 if let Some(o) = out.coverage {
                     full.write_coverage_into(o);
                 }
+            } else if let Some(sb) = surface_band.as_mut() {
+                sb.reset(first_row, rows, band_atoms);
+                for (k, a) in band_atoms.iter().enumerate() {
+                    let rows_of_band = (first_row, rows, size);
+                    let simple = simple_canvas
+                        .as_mut()
+                        .map(|c| (c, Disc::new(a, scale, mode)));
+                    paint_surface_atom(k as u32, a, sb, simple, rows_of_band);
+                }
+                sb.write_into(band_atoms, scale, out.full, out.coverage);
             }
             if let Some(canvas) = simple_canvas.as_ref() {
                 if let Some(o) = out.simple {
@@ -293,15 +291,14 @@ fn paint_simple_row(
 }
 
 /// `Surface`: atom `k` of the band into the depth-tested full band, and
-/// its largest disc into the simple canvas as the other modes draw it.
+/// its largest disc into the simple canvas (with the atom's `Disc`) as
+/// the other modes draw it.
 fn paint_surface_atom(
     k: u32,
     atom: &ProjectedAtom,
-    disc: &Disc,
     band: &mut SurfaceBand,
-    simple: Option<&mut Canvas>,
+    simple: Option<(&mut Canvas, Disc)>,
     (first_row, rows, width): (usize, usize, usize),
-    largest_vdw: f32,
 ) {
     let outer = atom.radius_px + EDGE_HALF_WIDTH;
     let band_end = first_row + rows;
@@ -311,18 +308,21 @@ fn paint_surface_atom(
         let dy = y as f32 + 0.5 - atom.v;
         pixel_span(atom.u, (outer * outer - dy * dy).max(0.0).sqrt(), width)
     };
-    let cols = (
+    let (x0, x1) = (
         floor_clamped(atom.u - outer, width),
         ceil_clamped(atom.u + outer, width),
     );
-    band.add(k, atom, (y0..y1, cols), span, largest_vdw);
-    if let Some(canvas) = simple {
+    band.add(k, atom, (y0..y1, (x0, x1)), span);
+    if let Some((canvas, disc)) = simple {
+        if canvas.all_opaque(x0, x1, y0, y1) {
+            return;
+        }
         let outer_sq = outer * outer;
         for y in y0..y1 {
             let dy = y as f32 + 0.5 - disc.cy;
             let dy_sq = dy * dy;
             if dy_sq < outer_sq {
-                paint_simple_row(disc, atom.group, canvas, y - first_row, span(y), dy_sq);
+                paint_simple_row(&disc, atom.group, canvas, y - first_row, span(y), dy_sq);
             }
         }
     }

@@ -224,7 +224,7 @@ fn surface_blue_is_the_sphere_surface_depth() {
     // 11.51 px out: the outline (grey 11), covered 0.989 → 10.9 → 11.
     assert_eq!(px(img, 523, 512), [11, 11, 11]);
     assert_eq!(px(img, 524, 512), [0, 0, 0]);
-    // The footprint, coverage and simple variant are Near's.
+    // For one atom of this size the footprint, coverage and simple variant are Near's.
     let near = draw(&s, SketchMode::Near, &layers);
     assert_eq!(sk.coverage, near.coverage);
     assert_eq!(sk.simple, near.simple);
@@ -235,7 +235,8 @@ fn surface_blue_is_the_sphere_surface_depth() {
 
 /// Two overlapping atoms at about the same depth: the painted modes give
 /// the nearer centre its whole disc, `Surface` splits them where their
-/// spheres meet (near the midpoint, x ≈ 512), whatever the input order.
+/// spheres meet (near the midpoint, x ≈ 512), whatever the input order
+/// (barring exact ties in depth).
 #[test]
 fn surface_splits_overlapping_atoms_where_the_spheres_meet() {
     // N 1.55 Å at x = −0.75 (u = 501.4, r = 22.0 px), O 1.52 Å at x = 0.75,
@@ -270,6 +271,85 @@ fn surface_splits_overlapping_atoms_where_the_spheres_meet() {
     // Each side's blue grows away from the seam: the surface recedes towards each rim.
     assert!(px(&a, 505, 512)[2] < px(&a, 490, 512)[2]);
     assert!(px(&a, 525, 512)[2] < px(&a, 540, 512)[2]);
+}
+
+/// `Surface`'s culling (settled pixels, skipped depths, bands) changes
+/// nothing: a few hundred atoms of mixed radii, across band and bitmask
+/// word boundaries, against every atom tested at every pixel.
+#[test]
+fn surface_matches_a_brute_force_depth_test() {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let elements = ["C", "N", "O", "H", "S", "K", "FE"];
+    let atoms: Vec<SceneAtom> = (0..300)
+        .map(|i| {
+            let (x, y, z) = (
+                rand() * 16.0 - 8.0,
+                rand() * 16.0 - 8.0,
+                40.0 + rand() * 20.0,
+            );
+            atom(elements[i % elements.len()], x, y, z)
+        })
+        .collect();
+    let s = scene(192, atoms);
+    let layers = Layers {
+        coverage: true,
+        ..Layers::default()
+    };
+    let sk = draw(&s, SketchMode::Surface, &layers);
+    let mut projected = disc::project_atoms(&s, None);
+    projected.sort_by(|a, b| a.depth.total_cmp(&b.depth));
+    let near = projected
+        .iter()
+        .map(|a| a.depth - a.vdw)
+        .fold(f32::INFINITY, f32::min);
+    let scale = encoding::DepthScale::new(SketchMode::Surface, s.d_max, || near);
+    let coverage_img = sk.coverage.as_ref().unwrap();
+    let mut shown = 0;
+    for y in 0..192u32 {
+        for x in 0..192u32 {
+            let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
+            let (mut cover, mut most) = (0.0f32, None);
+            let (mut depth, mut nearest) = (f32::INFINITY, None);
+            for a in &projected {
+                let dist_sq = (cx - a.u).powi(2) + (cy - a.v).powi(2);
+                let c = disc::coverage(a.radius_px, dist_sq.sqrt());
+                if c > cover {
+                    (cover, most) = (c, Some(a));
+                }
+                if dist_sq <= a.radius_px * a.radius_px {
+                    let z = a.depth
+                        - a.vdw
+                            * (1.0 - dist_sq / (a.radius_px * a.radius_px))
+                                .max(0.0)
+                                .sqrt();
+                    if z < depth {
+                        (depth, nearest) = (z, Some(a));
+                    }
+                }
+            }
+            let want = match (nearest, most) {
+                (Some(a), _) => surface::shade(a, depth, (cx, cy), cover, scale),
+                (None, Some(a)) => surface::shade(a, a.depth, (cx, cy), cover, scale),
+                (None, None) => [0, 0, 0],
+            };
+            assert_eq!(px(&sk.full, x, y), want, "pixel ({x}, {y})");
+            assert_eq!(
+                coverage_img.get_pixel(x, y).0[0],
+                canvas::to_byte(cover * 255.0)
+            );
+            shown += usize::from(nearest.is_some());
+        }
+    }
+    assert!(
+        shown > 192 * 192 / 4,
+        "the atoms fill a good part of the image ({shown} px)"
+    );
 }
 
 /// The coverage layer is each pixel's anti-aliased area coverage, exactly
