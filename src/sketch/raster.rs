@@ -198,8 +198,8 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
                 }
             } else if let Some(sb) = surface_band.as_mut() {
                 sb.reset(first_row, rows, band_atoms);
+                let rows_of_band = (first_row, rows, size);
                 for (k, a) in band_atoms.iter().enumerate() {
-                    let rows_of_band = (first_row, rows, size);
                     let simple = simple_canvas
                         .as_mut()
                         .map(|c| (c, Disc::new(a, scale, mode)));
@@ -223,16 +223,32 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
     }
 }
 
+/// Rows [y0, y1) (within the band of rows [first_row, first_row + rows))
+/// and columns [x0, x1) of the box around a footprint of radius `outer`
+/// centred at (cx, cy).
+#[inline(always)]
+fn footprint_box(
+    cx: f32,
+    cy: f32,
+    outer: f32,
+    (first_row, rows, width): (usize, usize, usize),
+) -> (usize, usize, usize, usize) {
+    let band_end = first_row + rows;
+    (
+        floor_clamped(cy - outer, band_end).max(first_row),
+        ceil_clamped(cy + outer, band_end).max(first_row),
+        floor_clamped(cx - outer, width),
+        ceil_clamped(cx + outer, width),
+    )
+}
+
 /// Paints one atom's part within the current band; `group` is its
 /// selection group (0: none), credited in the simple canvas.
 fn paint_disc(disc: &Disc, group: u8, full: &mut Canvas, mut simple: Option<&mut Canvas>) {
     let width = full.width;
     let (outer, solid) = disc.outer_and_solid_radius();
-    let band_end = full.first_row + full.rows;
-    let y0 = floor_clamped(disc.cy - outer, band_end).max(full.first_row);
-    let y1 = ceil_clamped(disc.cy + outer, band_end).max(full.first_row);
-    let x0 = floor_clamped(disc.cx - outer, width);
-    let x1 = ceil_clamped(disc.cx + outer, width);
+    let band = (full.first_row, full.rows, width);
+    let (y0, y1, x0, x1) = footprint_box(disc.cx, disc.cy, outer, band);
     let simple_hidden = simple.as_ref().is_none_or(|c| c.all_opaque(x0, x1, y0, y1));
     if simple_hidden && full.all_opaque(x0, x1, y0, y1) {
         return;
@@ -301,17 +317,11 @@ fn paint_surface_atom(
     (first_row, rows, width): (usize, usize, usize),
 ) {
     let outer = atom.radius_px + EDGE_HALF_WIDTH;
-    let band_end = first_row + rows;
-    let y0 = floor_clamped(atom.v - outer, band_end).max(first_row);
-    let y1 = ceil_clamped(atom.v + outer, band_end).max(first_row);
+    let (y0, y1, x0, x1) = footprint_box(atom.u, atom.v, outer, (first_row, rows, width));
     let span = |y: usize| {
         let dy = y as f32 + 0.5 - atom.v;
         pixel_span(atom.u, (outer * outer - dy * dy).max(0.0).sqrt(), width)
     };
-    let (x0, x1) = (
-        floor_clamped(atom.u - outer, width),
-        ceil_clamped(atom.u + outer, width),
-    );
     band.add(k, atom, (y0..y1, (x0, x1)), span);
     if let Some((canvas, disc)) = simple {
         if canvas.all_opaque(x0, x1, y0, y1) {
