@@ -3,7 +3,7 @@
 #   stage 1: whole views downscaled to 256² (4x cheaper steps: shapes, shading, fog)
 #   stage 2: 512², warm-started from stage 1 (the nets are fully convolutional)
 # Rerun the same command after an interruption: a finished stage is skipped, an
-# unfinished one resumes from its latest checkpoint.
+# unfinished one (also one stopped by --max-steps) resumes from its latest checkpoint.
 #
 #   training/pix2pix/scripts/train_style.sh chalk
 #   STEPS_256=6000 STEPS_512=1500 THREADS=1 training/pix2pix/scripts/train_style.sh chalk_shadow
@@ -62,7 +62,8 @@ stage() {
     local size="$1" steps="$2"; shift 2
     local dir="$RUNS/$name-$size"
     [[ " $STAGES " == *" $size "* ]] || return 0
-    if grep -q '"type": "done"' "$dir/log.jsonl" 2>/dev/null; then
+    # Finished means done at its planned steps: a --max-steps stop resumes.
+    if grep -q "\"type\": \"done\", \"step\": $steps," "$dir/log.jsonl" 2>/dev/null; then
         echo "== $style $size²: finished earlier ($dir)"
         return
     fi
