@@ -2,17 +2,18 @@
 # Re-run the exact training chains of the shipped models (README.md, "Shipped
 # models"), from the dataset of `make dataset`, then export them into models/:
 #
-# simple_surf-512, chalk-512: round 3, one generator for the three styles
-#   (train_style.sh's defaults for STYLE=all, with the jitter and the view lists pinned):
-#   256²: 18000 steps, L1 + 50·SSIM, train views 0-618,620-848 (view 619 was
-#         rendered later than the views after it), one thread;
-#   512²: 4500 steps from those weights, L1 + 50·SSIM + PatchGAN λ 0.1, views
-#         0-618,620-1089, two threads.
+# simple_surf-512, chalk-512: round 4, one generator for the two styles on sketch
+#   version p2p-surface-1 (train_style.sh's defaults: L1 + 50·SSIM, no jitter;
+#   --lambda-rare 10). The dataset grew during the run, so the 256² stage runs in
+#   the segments it ran in:
+#   256²: 12000 steps; train views 0-784 to step 9000 and 0-792 to step 9150 on
+#         one thread, then 0-797 on two threads;
+#   512²: 3000 steps from those weights, + PatchGAN λ 0.1, views 0-799, two threads.
 # chalk_shadow-512: round 2, its own generator, L1 only (the shared generator's
 #   chalk_shadow output drew a phantom shadow in the background, so it did not ship):
 #   round 1: 256² 4000 steps, then 512² 1200 steps, on the first 182 train views;
 #   round 2: 512² 1500 steps more on the first 600 train views at lr 1e-4.
-# The chalk_shadow export comes last, so its entry replaces the shared file's.
+# Each export writes its own manifest entries (round 4: two graphs on all-512.weights).
 # Resumable like train_style.sh (rerun after an interruption). Runs go under
 # $ROOT (default ~/.cache/prot2prot/repro); models/ is overwritten only by the
 # exports (MODELS= to write elsewhere). Weights match the shipped ones to float
@@ -23,11 +24,14 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="${ROOT:-$HOME/.cache/prot2prot/repro}"
 
-export JITTER=1.1171875  # the shipped models were trained with pix2pix's jitter (286/256)
-RUNS="$ROOT/runs" STAGES=256 THREADS=1 "$here/train_style.sh" all --views 0-618,620-848
-RUNS="$ROOT/runs" STAGES=512 THREADS=2 "$here/train_style.sh" all --views 0-618,620-1089
-RUNS="$ROOT/runs" "$here/export_style.sh" all
+r4=(simple_surf,chalk --sketch-version p2p-surface-1 --lambda-rare 10)
+RUNS="$ROOT/runs-r4" STAGES=256 THREADS=1 "$here/train_style.sh" "${r4[@]}" --views 0-784 --max-steps 9000
+RUNS="$ROOT/runs-r4" STAGES=256 THREADS=1 "$here/train_style.sh" "${r4[@]}" --views 0-792 --max-steps 9150
+RUNS="$ROOT/runs-r4" STAGES=256 THREADS=2 "$here/train_style.sh" "${r4[@]}" --views 0-797
+RUNS="$ROOT/runs-r4" STAGES=512 THREADS=2 "$here/train_style.sh" "${r4[@]}" --views 0-799
+RUNS="$ROOT/runs-r4" "$here/export_style.sh" simple_surf,chalk
 
+export JITTER=1.1171875  # round 2 was trained with pix2pix's jitter (286/256); round 4 without
 export LAMBDA_SSIM=0 LAMBDA_GAN_512=0  # round 2 was trained on L1 alone
 RUNS="$ROOT/runs" STEPS_256=4000 STEPS_512=1200 THREADS=1 \
     "$here/train_style.sh" chalk_shadow --max-views 182 --val-every 500 --ckpt-every 250
