@@ -250,9 +250,10 @@ struct SketchArgs {
     /// Also write the scene JSON (camera-space atoms, radii, elements, projection).
     #[arg(long)]
     scene_out: Option<PathBuf>,
-    /// Sketch encoding: precise (this project's models), near (depth from the nearest
+    /// Sketch encoding: precise (chalk_shadow's model), near (depth from the nearest
     /// atom surface: a candidate), surface (the visible sphere surfaces, depth-tested
-    /// per pixel: a candidate, the next training round's) or compat (the original's quirks).
+    /// per pixel: the simple_surf and chalk models), surface2 (surface on a square-root
+    /// depth scale: a candidate) or compat (the original's quirks).
     #[arg(long, value_enum, default_value_t = SketchMode::default())]
     mode: SketchMode,
 }

@@ -139,6 +139,19 @@ fn sketch_writes_scene_json_matching_the_image() {
         differ.count() * 100 < (128 * 128),
         "the footprints agree but for rim pixels"
     );
+    // p2p-surface-2: the same pixels and element colours, blue on a
+    // square-root scale, so never below p2p-surface-1's, and above it somewhere.
+    let surface2 = dir.path().join("surface2.png");
+    let o = redraw(&surface2, &["--sketch-version", "p2p-surface-2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let surface2 = image::open(&surface2).unwrap().to_rgb8();
+    let mut deeper = 0;
+    for (a, b) in surface2.pixels().zip(surface.pixels()) {
+        assert_eq!(black(a), black(b));
+        assert!(a.0[2] >= b.0[2], "{a:?} against {b:?}");
+        deeper += usize::from(a.0[2] > b.0[2]);
+    }
+    assert!(deeper > 100, "{deeper} pixels deeper");
     let o = redraw(&again, &["--sketch-version", "p2p-precise-9"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

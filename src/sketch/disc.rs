@@ -113,9 +113,10 @@ impl Disc {
         let mut colors = [[0.0; 3]; 3];
         for (k, (fraction, lift)) in DISC_FRACTIONS.iter().zip(SURFACE_LIFTS).enumerate() {
             let (radius, depth) = match mode {
-                SketchMode::Precise | SketchMode::Near | SketchMode::Surface => {
-                    (fraction * atom.radius_px, atom.depth - atom.vdw * lift)
-                }
+                SketchMode::Precise
+                | SketchMode::Near
+                | SketchMode::Surface
+                | SketchMode::Surface2 => (fraction * atom.radius_px, atom.depth - atom.vdw * lift),
                 SketchMode::Compat => (
                     (fraction * atom.radius_px).floor(),
                     atom.depth - atom.radius_px * lift,
@@ -125,7 +126,9 @@ impl Disc {
             colors[k] = [red, green, quantize_level(scale.level(depth))];
         }
         let (cx, cy) = match mode {
-            SketchMode::Precise | SketchMode::Near | SketchMode::Surface => (atom.u, atom.v),
+            SketchMode::Precise | SketchMode::Near | SketchMode::Surface | SketchMode::Surface2 => {
+                (atom.u, atom.v)
+            }
             SketchMode::Compat => (atom.u.trunc(), atom.v.trunc()),
         };
         Disc {

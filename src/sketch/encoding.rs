@@ -17,14 +17,18 @@ pub enum SketchMode {
     Near,
     /// The visible sphere surfaces, depth-tested per pixel; `Near`'s blue.
     Surface,
+    /// `Surface` with blue on a square-root depth scale (finer steps near
+    /// the front, where close-up spheres are large).
+    Surface2,
     Compat,
 }
 
 impl SketchMode {
-    pub const ALL: [SketchMode; 4] = [
+    pub const ALL: [SketchMode; 5] = [
         SketchMode::Precise,
         SketchMode::Near,
         SketchMode::Surface,
+        SketchMode::Surface2,
         SketchMode::Compat,
     ];
 
@@ -34,8 +38,14 @@ impl SketchMode {
             SketchMode::Precise => "p2p-precise-1",
             SketchMode::Near => "p2p-near-1",
             SketchMode::Surface => "p2p-surface-1",
+            SketchMode::Surface2 => "p2p-surface-2",
             SketchMode::Compat => "p2p-compat-1",
         }
+    }
+
+    /// Whether the full sketch is the per-pixel sphere depth test (`surface.rs`).
+    pub fn is_surface(self) -> bool {
+        matches!(self, SketchMode::Surface | SketchMode::Surface2)
     }
 
     pub fn from_version(v: &str) -> Option<SketchMode> {
@@ -82,36 +92,58 @@ pub(super) const MAX_LEVEL: f32 = 255.0;
 /// so that `Near`'s blue is the coordinate of the teacher's fog.
 pub const NEAR_MIN_SPAN: f32 = 40.0;
 
-/// Depth (Å) to blue level: `(depth − origin) · per_angstrom`.
+/// Depth (Å) to blue level: `(depth − origin) · per_angstrom`, or on
+/// `Surface2`'s square-root scale 255·√((depth − origin)/span). At ~50 Å of
+/// depth the linear scale gives a close-up's front sphere (1.7 Å deep) about
+/// 9 levels, terraces 10–20 px wide that the generator draws as rings; the
+/// square root gives it ~47, and an atom half-way back ~6 (a few px wide there).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct DepthScale {
     origin: f32,
     per_angstrom: f32,
+    sqrt: bool,
 }
 
 impl DepthScale {
     /// The scale of a scene whose farthest atom centre is at `d_max` and
-    /// nearest atom surface at `d_near` (needed by `Near` and `Surface` only, so given
+    /// nearest atom surface at `d_near` (needed by `Near` and the surface modes only, so given
     /// lazily: it costs a pass over the atoms).
     pub(super) fn new(mode: SketchMode, d_max: f32, d_near: impl FnOnce() -> f32) -> DepthScale {
         match mode {
             SketchMode::Precise | SketchMode::Compat => DepthScale {
                 origin: 0.0,
                 per_angstrom: MAX_LEVEL / d_max,
+                sqrt: false,
             },
-            SketchMode::Near | SketchMode::Surface => {
+            SketchMode::Near | SketchMode::Surface | SketchMode::Surface2 => {
                 let origin = d_near().clamp(0.0, d_max);
                 DepthScale {
                     origin,
                     per_angstrom: MAX_LEVEL / (d_max - origin).max(NEAR_MIN_SPAN),
+                    sqrt: mode == SketchMode::Surface2,
                 }
             }
         }
     }
 
+    /// The same span on the linear scale: the simple sketch's blue, which
+    /// colorization reads as the depth fade, stays linear in every mode.
+    pub(super) fn linear(self) -> DepthScale {
+        DepthScale {
+            sqrt: false,
+            ..self
+        }
+    }
+
     #[inline]
     pub(super) fn level(self, depth: f32) -> f32 {
-        (depth - self.origin) * self.per_angstrom
+        let linear = (depth - self.origin) * self.per_angstrom;
+        if self.sqrt {
+            // 255·√(linear/255), as one square root.
+            (linear.max(0.0) * MAX_LEVEL).sqrt()
+        } else {
+            linear
+        }
     }
 }
 
@@ -164,5 +196,28 @@ mod tests {
             0.0
         );
         assert_eq!(DepthScale::new(SketchMode::Near, 100.0, || -5.0), precise);
+    }
+
+    #[test]
+    fn surface2_takes_the_square_root_of_near_s_scale() {
+        let sqrt = DepthScale::new(SketchMode::Surface2, 100.0, || 20.0);
+        assert_eq!((sqrt.level(20.0), sqrt.level(100.0)), (0.0, 255.0));
+        // A quarter of the span deep is half-way up; nearer than the origin stays 0.
+        assert_eq!(sqrt.level(40.0), 127.5);
+        assert_eq!(sqrt.level(10.0), 0.0);
+        // The first 1.7 Å of a 50 Å scene: ~9 levels linear, ~47 on the square root.
+        let near = DepthScale::new(SketchMode::Surface, 60.0, || 10.0);
+        let sqrt = DepthScale::new(SketchMode::Surface2, 60.0, || 10.0);
+        assert!(
+            (near.level(11.7) - 8.67).abs() < 0.01,
+            "{}",
+            near.level(11.7)
+        );
+        assert!(
+            (sqrt.level(11.7) - 47.0).abs() < 0.1,
+            "{}",
+            sqrt.level(11.7)
+        );
+        assert_eq!(sqrt.linear(), near);
     }
 }

@@ -4,9 +4,9 @@
 //! (B = 255·d/d_max in `Precise` and `Compat`: near is dark, as in the
 //! original code). Pixels are composited in floating point and rounded once.
 //!
-//! Four modes, versioned so a model is never fed a sketch it was not
+//! Five modes, versioned so a model is never fed a sketch it was not
 //! trained on:
-//! - `Precise` (this project's models): sub-pixel centres and radii, the
+//! - `Precise` (chalk_shadow's model): sub-pixel centres and radii, the
 //!   gradient's depth offsets in Å (vdw·√(1−f²)) and the outline drawn just
 //!   inside the disc, so the drawing matches the 3D scene (its footprint is
 //!   exactly the projected atoms) and does not change with image size.
@@ -14,11 +14,15 @@
 //!   from the nearest atom surface instead of the camera, over
 //!   max(d_max − d_near, 40 Å): the coordinate of the teacher's fog, and
 //!   finer depth steps in close-ups.
-//! - `Surface` (a candidate encoding, the next training round's): the
+//! - `Surface` (the round-4 simple_surf and chalk models): the
 //!   visible sphere surfaces, depth-tested per pixel (blue = the surface's
 //!   depth on `Near`'s scale), so overlapping atoms meet where their
 //!   spheres intersect instead of at the nearer disc's rim; the simple
 //!   variant is `Near`'s, the coverage each pixel's largest atom coverage.
+//! - `Surface2` (a candidate encoding): `Surface` with the full sketch's
+//!   blue on the square root of `Near`'s scale, so large close-up spheres
+//!   get fine depth steps instead of wide terraces; the simple variant
+//!   (colorization's depth fade) stays `Near`'s.
 //! - `Compat` (the original's quirks): centres truncated to integers, disc
 //!   radii floored, depth offsets taken in pixels, the outline stroked on
 //!   the disc edge. For original-style models.
@@ -32,7 +36,7 @@
 //!   back, with the opacity bitmask that skips hidden pixels.
 //! - `raster.rs`: bins atoms into bands, paints the bands in parallel and
 //!   paints one disc into a band.
-//! - `surface.rs`: `Surface`'s per-pixel depth test over one band.
+//! - `surface.rs`: the surface modes' per-pixel depth test over one band.
 //! - `tests.rs`: pixels of small scenes against hand-computed values.
 
 use image::{GrayImage, RgbImage};

@@ -162,7 +162,7 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
         .collect();
     // Bands are independent: draw them in parallel, each worker reusing
     // its canvases.
-    let surface = mode == SketchMode::Surface;
+    let surface = mode.is_surface();
     outs.into_par_iter().enumerate().for_each_init(
         || {
             (
@@ -202,7 +202,7 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
                 for (k, a) in band_atoms.iter().enumerate() {
                     let simple = simple_canvas
                         .as_mut()
-                        .map(|c| (c, Disc::new(a, scale, mode)));
+                        .map(|c| (c, Disc::new(a, scale.linear(), mode)));
                     paint_surface_atom(k as u32, a, sb, simple, rows_of_band);
                 }
                 sb.write_into(band_atoms, scale, out.full, out.coverage);

@@ -233,6 +233,33 @@ fn surface_blue_is_the_sphere_surface_depth() {
     }
 }
 
+/// `Surface2` is `Surface` with blue 255·√(level/255): the same carbon's
+/// levels 0.019, 1.74 and 4.23 become 2.2, 21.1 and 32.8, the outline grey
+/// 10.84 becomes 52.6 (53, covered 0.989 → 52.4). The simple sketch (the
+/// depth fade colorization reads) stays on the linear scale.
+#[test]
+fn surface2_blue_is_the_square_root_of_surface_s() {
+    let s = scene(1024, vec![atom("C", 0.0, 0.0, 200.9458)]);
+    let layers = Layers {
+        coverage: true,
+        ..Layers::simple()
+    };
+    let sk = draw(&s, SketchMode::Surface2, &layers);
+    let img = &sk.full;
+    assert_eq!(px(img, 512, 512), [255, 255, 2]);
+    assert_eq!(px(img, 518, 512), [255, 255, 21]);
+    assert_eq!(px(img, 521, 512), [255, 255, 33]);
+    assert_eq!(px(img, 523, 512), [52, 52, 52]);
+    assert_eq!(px(img, 524, 512), [0, 0, 0]);
+    let linear = draw(&s, SketchMode::Surface, &layers);
+    assert_eq!(sk.coverage, linear.coverage);
+    assert_eq!(sk.simple, linear.simple);
+    for (a, b) in img.pixels().zip(linear.full.pixels()) {
+        assert_eq!(a.0 == [0, 0, 0], b.0 == [0, 0, 0]);
+        assert!(a.0[2] >= b.0[2]);
+    }
+}
+
 /// Two overlapping atoms at about the same depth: the painted modes give
 /// the nearer centre its whole disc, `Surface` splits them where their
 /// spheres meet (near the midpoint, x ≈ 512), whatever the input order
