@@ -208,12 +208,7 @@ fn near_measures_blue_from_the_nearest_surface() {
 /// 255·1.7·(1 − √(1 − (ρ/r)²))/40 at ρ px from the centre.
 #[test]
 fn surface_blue_is_the_sphere_surface_depth() {
-    let s = scene(1024, vec![atom("C", 0.0, 0.0, 200.9458)]);
-    let layers = Layers {
-        coverage: true,
-        ..Layers::simple()
-    };
-    let sk = draw(&s, SketchMode::Surface, &layers);
+    let sk = one_carbon(SketchMode::Surface);
     let img = &sk.full;
     // ρ = 0.71 px: 0.019 → 0 (Near: the flat core disc, 255·1.7·(1 − √(8/9))/40 = 0.62 → 1).
     assert_eq!(px(img, 512, 512), [255, 255, 0]);
@@ -225,11 +220,27 @@ fn surface_blue_is_the_sphere_surface_depth() {
     assert_eq!(px(img, 523, 512), [11, 11, 11]);
     assert_eq!(px(img, 524, 512), [0, 0, 0]);
     // For one atom of this size the footprint, coverage and simple variant are Near's.
-    let near = draw(&s, SketchMode::Near, &layers);
-    assert_eq!(sk.coverage, near.coverage);
-    assert_eq!(sk.simple, near.simple);
-    for (a, b) in img.pixels().zip(near.full.pixels()) {
-        assert_eq!(a.0 == [0, 0, 0], b.0 == [0, 0, 0]);
+    assert_same_footprint_and_layers(&sk, &one_carbon(SketchMode::Near));
+}
+
+/// The carbon of `one_atom_hand_computed`, with the coverage and the simple sketch.
+fn one_carbon(mode: SketchMode) -> Sketch {
+    let layers = Layers {
+        coverage: true,
+        ..Layers::simple()
+    };
+    draw(
+        &scene(1024, vec![atom("C", 0.0, 0.0, 200.9458)]),
+        mode,
+        &layers,
+    )
+}
+
+fn assert_same_footprint_and_layers(a: &Sketch, b: &Sketch) {
+    assert_eq!(a.coverage, b.coverage);
+    assert_eq!(a.simple, b.simple);
+    for (p, q) in a.full.pixels().zip(b.full.pixels()) {
+        assert_eq!(p.0 == [0, 0, 0], q.0 == [0, 0, 0]);
     }
 }
 
@@ -239,23 +250,16 @@ fn surface_blue_is_the_sphere_surface_depth() {
 /// depth fade colorization reads) stays on the linear scale.
 #[test]
 fn surface2_blue_is_the_square_root_of_surface_s() {
-    let s = scene(1024, vec![atom("C", 0.0, 0.0, 200.9458)]);
-    let layers = Layers {
-        coverage: true,
-        ..Layers::simple()
-    };
-    let sk = draw(&s, SketchMode::Surface2, &layers);
+    let sk = one_carbon(SketchMode::Surface2);
     let img = &sk.full;
     assert_eq!(px(img, 512, 512), [255, 255, 2]);
     assert_eq!(px(img, 518, 512), [255, 255, 21]);
     assert_eq!(px(img, 521, 512), [255, 255, 33]);
     assert_eq!(px(img, 523, 512), [52, 52, 52]);
     assert_eq!(px(img, 524, 512), [0, 0, 0]);
-    let linear = draw(&s, SketchMode::Surface, &layers);
-    assert_eq!(sk.coverage, linear.coverage);
-    assert_eq!(sk.simple, linear.simple);
+    let linear = one_carbon(SketchMode::Surface);
+    assert_same_footprint_and_layers(&sk, &linear);
     for (a, b) in img.pixels().zip(linear.full.pixels()) {
-        assert_eq!(a.0 == [0, 0, 0], b.0 == [0, 0, 0]);
         assert!(a.0[2] >= b.0[2]);
     }
 }
