@@ -70,7 +70,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| sketch::draw(&scene, SketchMode::Precise, &Layers::default()))
     });
     // p2p-surface-1 (depth-tested per pixel: a hidden atom is skipped only
-    // where the pixels it covers have settled), fitted and in a close-up.
+    // where the pixels it covers have settled), fitted and in a close-up;
+    // p2p-surface-2 (its blue on a square-root scale) fitted.
     let close = Scene::build(
         &s.frames[0],
         &Viewport::parse(r#"{"dist": 60}"#).unwrap(),
@@ -84,6 +85,9 @@ fn bench(c: &mut Criterion) {
             b.iter(|| sketch::draw(sc, SketchMode::Surface, &Layers::default()))
         });
     }
+    c.bench_function("5iy4_1024_surface2", |b| {
+        b.iter(|| sketch::draw(&scene, SketchMode::Surface2, &Layers::default()))
+    });
     c.bench_function("5iy4_1024_dist60_draw_only", |b| {
         b.iter(|| sketch::draw(&close, SketchMode::Precise, &Layers::default()))
     });
