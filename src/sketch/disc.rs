@@ -109,27 +109,26 @@ pub(super) struct FlatZones {
 impl Disc {
     pub(super) fn new(atom: &ProjectedAtom, scale: DepthScale, mode: SketchMode) -> Disc {
         let (red, green) = (atom.code.0 as f32, atom.code.1 as f32);
+        // Every mode but Compat draws the precise geometry.
+        let compat = mode == SketchMode::Compat;
         let mut radii = [0.0; 3];
         let mut colors = [[0.0; 3]; 3];
         for (k, (fraction, lift)) in DISC_FRACTIONS.iter().zip(SURFACE_LIFTS).enumerate() {
-            let (radius, depth) = match mode {
-                SketchMode::Precise
-                | SketchMode::Near
-                | SketchMode::Surface
-                | SketchMode::Surface2 => (fraction * atom.radius_px, atom.depth - atom.vdw * lift),
-                SketchMode::Compat => (
+            let (radius, depth) = if compat {
+                (
                     (fraction * atom.radius_px).floor(),
                     atom.depth - atom.radius_px * lift,
-                ),
+                )
+            } else {
+                (fraction * atom.radius_px, atom.depth - atom.vdw * lift)
             };
             radii[k] = radius;
             colors[k] = [red, green, quantize_level(scale.level(depth))];
         }
-        let (cx, cy) = match mode {
-            SketchMode::Precise | SketchMode::Near | SketchMode::Surface | SketchMode::Surface2 => {
-                (atom.u, atom.v)
-            }
-            SketchMode::Compat => (atom.u.trunc(), atom.v.trunc()),
+        let (cx, cy) = if compat {
+            (atom.u.trunc(), atom.v.trunc())
+        } else {
+            (atom.u, atom.v)
         };
         Disc {
             cx,
@@ -137,7 +136,7 @@ impl Disc {
             radii,
             colors,
             outline_grey: quantize_level(scale.level(atom.depth)),
-            inner_outline: mode != SketchMode::Compat,
+            inner_outline: !compat,
         }
     }
 
