@@ -4,7 +4,8 @@
 # no capabilities, no privilege escalation; published on loopback only) and
 # checks, through the published port:
 #   /readyz within the start-up budget, and every model on OpenVINO (the
-#     trimmed plugin folder loads); the image's HEALTHCHECK passes;
+#     trimmed plugin folder loads; on a CPU the plugin does not serve, the
+#     CPU EP and the reason); the image's HEALTHCHECK passes;
 #   a 512² render of 5IY4 (upload) is a 512x512 PNG; by ID from the cache
 #     volume (offline) too;
 #   an MP4 animation job (the image's ffmpeg, its temporary files in /tmp);
@@ -79,11 +80,16 @@ assert t[0] == "CMD", t
 print(*t[1:], sep="\n")')
 [ ${#hc[@]} -gt 0 ] || fail "the image has no HEALTHCHECK"
 podman exec "$NAME" "${hc[@]}" || fail "the image's HEALTHCHECK does not pass: ${hc[*]}"
-python3 - "$WORK/ready.json" <<'EOF' || fail "/readyz: not every model on OpenVINO"
+# The plugin offers Intel CPUs only: elsewhere the CPU EP serves every model,
+# and /readyz says so (the plugin loaded: that check runs after loading it).
+python3 - "$WORK/ready.json" <<'EOF' || fail "/readyz: not every model on OpenVINO (on an Intel CPU) or on the CPU EP with the reason"
 import json, sys
 r = json.load(open(sys.argv[1]))
 eps = {m["id"]: m["ep"] for m in r["models"]}
-assert r["ready"] and eps and all(e == "openvino" for e in eps.values()), (eps, r.get("openvino_unavailable"))
+intel = any(l.startswith("vendor_id") and l.rstrip().endswith("GenuineIntel") for l in open("/proc/cpuinfo"))
+want = "openvino" if intel else "cpu"
+assert r["ready"] and eps and all(e == want for e in eps.values()), (eps, r.get("openvino_unavailable"))
+assert intel or "it serves Intel CPUs only" in (r.get("openvino_unavailable") or ""), r.get("openvino_unavailable")
 EOF
 
 # A PNG of the given size: signature, IHDR, IEND, and not a flat image.

@@ -379,11 +379,30 @@ fn execution_provider_choice_falls_back_or_refuses_clearly() {
 fn a_model_without_a_bf16_tolerance_is_served_in_f32() {
     // The test model records no bf16 tolerance: auto passes over bf16 (and
     // says why); forcing bf16 refuses it.
+    // On a CPU the plugin does not serve, the CPU EP does, and both
+    // commands say why.
     let models = common::test_models();
     let m = models.to_str().unwrap();
     let o = run(&["verify", "--models", m]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
+    if !common::openvino_serves_this_cpu() {
+        assert!(
+            out.contains("PASS test-unet") && out.contains("cpu-f32"),
+            "{out}"
+        );
+        assert!(
+            stderr(&o).contains(common::NOT_SERVED_BY_OPENVINO),
+            "{}",
+            stderr(&o)
+        );
+        fails(
+            &["verify", "--models", m, "--ep", "openvino"],
+            4,
+            common::NOT_SERVED_BY_OPENVINO,
+        );
+        return;
+    }
     assert!(
         out.contains("PASS test-unet") && out.contains("openvino-f32"),
         "{out}"
@@ -477,7 +496,13 @@ fn a_model_no_backend_can_compile_is_refused_with_each_reason() {
         .lines()
         .find(|l| l.starts_with("FAIL bad"))
         .unwrap_or_else(|| panic!("{out}"));
-    for backend in ["openvino-bf16", "openvino-f32", "cpu-f32"] {
+    let plan: &[&str] = if common::openvino_serves_this_cpu() {
+        &["openvino-bf16", "openvino-f32", "cpu-f32"]
+    } else {
+        // A plan of one backend: its own error is the refusal.
+        &[]
+    };
+    for backend in plan {
         assert!(fail.contains(backend), "{backend} not named: {fail}");
     }
     assert!(fail.contains("NoSuchOp"), "{fail}");

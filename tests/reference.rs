@@ -149,6 +149,15 @@ fn the_openvino_bf16_path_matches_python_and_stays_near_f32() {
         precision: PrecisionChoice::Bf16,
         ..SessionOptions::default()
     };
+    if !common::openvino_serves_this_cpu() {
+        // Forced, the fast path is refused with the reason, never replaced.
+        let e = Registry::load(&models, &opts).err().expect("refused");
+        assert!(
+            e.to_string().contains(common::NOT_SERVED_BY_OPENVINO),
+            "{e}"
+        );
+        return;
+    }
     let registry =
         Registry::load(&models, &opts).expect("the OpenVINO plugin loads (make setup installs it)");
     let model = registry.find("chalk", 256).unwrap();

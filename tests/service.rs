@@ -342,7 +342,7 @@ async fn a_repeat_is_a_png_cache_hit_with_the_same_etag_and_if_none_match_gives_
 }
 
 #[tokio::test]
-async fn styles_readyz_and_metrics_report_openvino_f32_for_the_test_model() {
+async fn styles_readyz_and_metrics_report_the_test_models_backend() {
     let s = Server::start(&[]).await;
     let c = reqwest::Client::new();
     let st: serde_json::Value = serde_json::from_slice(
@@ -356,6 +356,35 @@ async fn styles_readyz_and_metrics_report_openvino_f32_for_the_test_model() {
     )
     .unwrap();
     assert_eq!(st["styles"][0]["style"], "test");
+    if !common::openvino_serves_this_cpu() {
+        // The CPU EP serves it, and /readyz says why.
+        assert_eq!(
+            st["styles"][0]["models"][0]["backend"],
+            serde_json::json!({"ep": "cpu", "precision": "f32"})
+        );
+        let ready: serde_json::Value = c
+            .get(s.url("/readyz"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        assert!(
+            ready["openvino_unavailable"]
+                .as_str()
+                .is_some_and(|e| e.contains(common::NOT_SERVED_BY_OPENVINO)),
+            "{ready}"
+        );
+        let m = metrics_text(&c, &s).await;
+        assert!(
+            m.contains(
+                r#"prot2prot_model_backend_info{ep="cpu",model="test-unet",precision="f32"} 1"#
+            ),
+            "{m}"
+        );
+        return;
+    }
     // The test model records no bf16 tolerance: OpenVINO f32 serves it.
     assert_eq!(
         st["styles"][0]["models"][0]["backend"],

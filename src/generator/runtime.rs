@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use ort::environment::Environment;
+use ort::memory::DeviceType;
 
 use crate::error::ModelError;
 
@@ -117,7 +118,33 @@ pub fn register_openvino(env: &Environment, explicit: Option<&Path>) -> Result<P
             })?;
             env.register_ep_library("openvino", lib)
                 .map_err(|e| format!("cannot load the OpenVINO EP plugin {}: {e}", lib.display()))?;
+            openvino_offers_cpu(env).map_err(|why| format!("the OpenVINO EP plugin {}: {why}", lib.display()))?;
             Ok(lib.clone())
         })
         .clone()
+}
+
+/// Whether the registered plugin offers this machine's CPU. It offers
+/// Intel devices only (its factory skips any other vendor), so on an AMD
+/// server every model is served by the CPU EP, and this says why.
+fn openvino_offers_cpu(env: &Environment) -> Result<(), String> {
+    let cpu_device = |ep: &str| {
+        env.devices()
+            .find(|d| d.ep().is_ok_and(|n| n == ep) && d.hardware_device().ty() == DeviceType::CPU)
+    };
+    if cpu_device(super::OPENVINO_EP).is_some() {
+        return Ok(());
+    }
+    let vendor = cpu_device(super::CPU_EP)
+        .and_then(|d| d.hardware_device().vendor().ok().map(str::to_owned))
+        .unwrap_or_default();
+    Err(
+        if vendor.is_empty() || vendor.eq_ignore_ascii_case("intel") {
+            "it offers no CPU device on this machine".to_string()
+        } else {
+            format!(
+                "it offers no CPU device: it serves Intel CPUs only, and this CPU is {vendor}'s"
+            )
+        },
+    )
 }

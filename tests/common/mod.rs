@@ -68,3 +68,17 @@ pub fn copy_dir(from: &Path, to: &Path) {
         std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
     }
 }
+
+/// Whether the OpenVINO EP plugin can serve this machine: it offers Intel
+/// CPUs only. Read from /proc/cpuinfo, not from the plugin, so a plugin
+/// that stops offering an Intel CPU fails the fast-path tests instead of
+/// passing them on the fallback.
+pub fn openvino_serves_this_cpu() -> bool {
+    std::fs::read_to_string("/proc/cpuinfo").is_ok_and(|s| {
+        s.lines()
+            .any(|l| l.starts_with("vendor_id") && l.ends_with("GenuineIntel"))
+    })
+}
+
+/// What the CLI and service say on a CPU the OpenVINO plugin does not serve.
+pub const NOT_SERVED_BY_OPENVINO: &str = "it serves Intel CPUs only";
