@@ -15,7 +15,7 @@ import time
 import torch
 
 from p2p.model import train_step
-from p2p.networks import PatchDiscriminator, build_generator, init_weights
+from p2p.networks import DEFAULT_INNER_MULT, PatchDiscriminator, build_generator, init_weights
 
 
 def main() -> None:
@@ -24,18 +24,20 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=6, help="timed steps per configuration (after 2 warm-up steps)")
     ap.add_argument("--batch-size", type=int, default=1)
     ap.add_argument("--ngf", type=int, default=32)
+    ap.add_argument("--inner-mult", type=int, default=DEFAULT_INNER_MULT)
     ap.add_argument("--upsample", default="nearest")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--lambda-gan", type=float, default=1.0, help="0: L1 only, no discriminator")
     a = ap.parse_args()
     dev = torch.device(a.device)
-    print(f"batch {a.batch_size}, ngf {a.ngf}, upsample {a.upsample}, lambda_gan {a.lambda_gan}, device {dev}, torch threads "
+    print(f"batch {a.batch_size}, ngf {a.ngf}, inner_mult {a.inner_mult}, upsample {a.upsample}, lambda_gan {a.lambda_gan}, device {dev}, torch threads "
           f"{torch.get_num_threads()}")
     for size in (int(s) for s in a.sizes.split(",")):
         torch.manual_seed(0)
         nets = {}
         for prec in ("fp32", "bf16"):
-            G = build_generator({"num_downs": 7, "ngf": a.ngf, "dropout": True, "upsample": a.upsample}).to(dev)
+            G = build_generator({"num_downs": 7, "ngf": a.ngf, "dropout": True, "upsample": a.upsample,
+                                 "inner_mult": a.inner_mult}).to(dev)
             Dn = PatchDiscriminator(6, 64).to(dev)
             init_weights(G)
             init_weights(Dn)

@@ -16,7 +16,7 @@ from pytorch_msssim import ssim as torch_ssim
 from skimage.metrics import structural_similarity
 
 from . import data as D
-from .networks import PatchDiscriminator, build_generator, head_of, init_weights
+from .networks import DEFAULT_INNER_MULT, PatchDiscriminator, build_generator, head_of, init_weights
 from .sketch_codes import rare_element_mask
 
 
@@ -106,6 +106,8 @@ class Pix2Pix:
         self.styles = tuple(getattr(args, "styles", (args.style,)))
         if len(self.styles) > 1:
             self.arch["styles"] = list(self.styles)
+        if args.inner_mult != DEFAULT_INNER_MULT:
+            self.arch["inner_mult"] = args.inner_mult
         self.G = build_generator(self.arch).to(device)
         # D judges the sketch with every style's render at once.
         self.D = PatchDiscriminator(in_ch=3 + 3 * len(self.styles), ndf=args.ndf).to(device)

@@ -2,7 +2,9 @@
 
 Generator: U-Net with `num_downs` stride-2 downsamplings (unet_128: 7), instance
 norm without affine parameters (the Prot2Prot paper's choice), dropout 0.5 in
-the three innermost ngf*8 decoder blocks, tanh output. The architecture is
+the three innermost ngf*8 decoder blocks, tanh output. `inner_mult` widens the
+levels at 1/16 of the image size and below (ngf*8 in pix2pix): they hold most
+of the weights but, on few pixels, little of the time. The architecture is
 fully convolutional, so one set of weights accepts any H, W divisible by
 2**num_downs (128 for unet_128).
 
@@ -24,6 +26,8 @@ import torch
 from torch import nn
 
 UPSAMPLE_MODES = ("nearest", "bilinear", "convtranspose")
+# Channels of the inner levels, in units of ngf: pix2pix's.
+DEFAULT_INNER_MULT = 8
 
 
 def _norm(c: int) -> nn.Module:
@@ -77,15 +81,16 @@ class UnetBlock(nn.Module):
 
 class UnetGenerator(nn.Module):
     def __init__(self, in_ch: int = 3, out_ch: int = 3, num_downs: int = 7, ngf: int = 32,
-                 dropout: bool = True, upsample: str = "nearest"):
+                 dropout: bool = True, upsample: str = "nearest", inner_mult: int = 8):
         super().__init__()
         if num_downs < 5:
             raise ValueError("num_downs must be at least 5")
         self.multiple = 2 ** num_downs
-        b = UnetBlock(ngf * 8, ngf * 8, innermost=True, upsample=upsample)
+        inner = ngf * inner_mult
+        b = UnetBlock(inner, inner, innermost=True, upsample=upsample)
         for _ in range(num_downs - 5):
-            b = UnetBlock(ngf * 8, ngf * 8, sub=b, dropout=dropout, upsample=upsample)
-        b = UnetBlock(ngf * 4, ngf * 8, sub=b, upsample=upsample)
+            b = UnetBlock(inner, inner, sub=b, dropout=dropout, upsample=upsample)
+        b = UnetBlock(ngf * 4, inner, sub=b, upsample=upsample)
         b = UnetBlock(ngf * 2, ngf * 4, sub=b, upsample=upsample)
         b = UnetBlock(ngf, ngf * 2, sub=b, upsample=upsample)
         self.model = UnetBlock(out_ch, ngf, cin=in_ch, sub=b, outermost=True, upsample=upsample)
@@ -136,6 +141,8 @@ def head_of(G: nn.Module) -> tuple[str, int]:
 
 def build_generator(arch: dict) -> UnetGenerator:
     # An RGB output per style; arch["styles"] exists only for multi-style generators, so single-style
-    # checkpoints (all the earlier ones) keep their arch dict and warm-start each other as before.
+    # checkpoints (all the earlier ones) keep their arch dict and warm-start each other as before;
+    # likewise arch["inner_mult"] only where it is not pix2pix's 8.
     return UnetGenerator(out_ch=3 * len(arch.get("styles", (None,))), num_downs=arch["num_downs"], ngf=arch["ngf"],
-                         dropout=arch["dropout"], upsample=arch["upsample"])
+                         dropout=arch["dropout"], upsample=arch["upsample"],
+                         inner_mult=arch.get("inner_mult", DEFAULT_INNER_MULT))

@@ -126,7 +126,7 @@ def load(spec: str, G: torch.nn.Module) -> dict:
     try:
         G.load_state_dict(state, strict=True)
     except RuntimeError as e:
-        raise OnnxImportError(f"the weights of {ids} do not fit this generator (--ngf, --num-downs, "
+        raise OnnxImportError(f"the weights of {ids} do not fit this generator (--ngf, --inner-mult, --num-downs, "
                            f"--upsample?): {e}") from e
 
     # Each entry's style, through the rebuilt torch generator, against its golden output.

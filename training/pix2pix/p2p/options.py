@@ -7,15 +7,15 @@ import argparse
 from pathlib import Path
 
 from . import data as D
-from .networks import UPSAMPLE_MODES
+from .networks import DEFAULT_INNER_MULT, UPSAMPLE_MODES
 from .paths import DEFAULT_RUNS
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
-FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "ndf", "num_downs", "upsample",
+FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "inner_mult", "ndf", "num_downs", "upsample",
                    "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "lambda_rare", "tune_heads", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
 # Their values in checkpoints written before the option existed.
-BEFORE_OPTION = {"lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None}
+BEFORE_OPTION = {"inner_mult": DEFAULT_INNER_MULT, "lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None}
 
 
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
@@ -45,6 +45,8 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
                         "natively from each view's scene.json; default: the dataset's own")
     g = ap.add_argument_group("model")
     g.add_argument("--ngf", type=int, default=32)
+    g.add_argument("--inner-mult", type=int, default=DEFAULT_INNER_MULT,
+                   help="channels of the levels at 1/16 of the size and below, in units of ngf (pix2pix: 8)")
     g.add_argument("--ndf", type=int, default=64)
     g.add_argument("--num-downs", type=int, default=7, help="7 = unet_128")
     g.add_argument("--upsample", choices=UPSAMPLE_MODES, default="nearest")
