@@ -11,7 +11,7 @@ pub(super) const BAND_ROWS: usize = 64;
 /// lies behind could change it by less than half a level.
 const OPAQUE_BELOW: f32 = 0.5 / MAX_LEVEL;
 /// Pixels per word of the opacity bitmask.
-const WORD_BITS: usize = u64::BITS as usize;
+pub(super) const WORD_BITS: usize = u64::BITS as usize;
 
 /// One band of the image, painted front to back: per pixel the
 /// accumulated colour and the remaining transmittance. Compositing each
@@ -95,6 +95,33 @@ impl PixelBits {
     #[inline(always)]
     pub(super) fn words(lo: usize, hi: usize) -> std::ops::RangeInclusive<usize> {
         lo / WORD_BITS..=(hi - 1) / WORD_BITS
+    }
+
+    /// The pixels [a, b) of word `w` of band row `row` from the first to
+    /// the last one in [lo, hi) that is not set; `None` when all are set.
+    #[inline(always)]
+    pub(super) fn unset_extent(
+        &self,
+        row: usize,
+        w: usize,
+        lo: usize,
+        hi: usize,
+    ) -> Option<(usize, usize)> {
+        let open = !self.words[row * self.words_per_row + w] & word_mask(w, lo, hi);
+        (open != 0).then(|| {
+            let base = w * WORD_BITS;
+            (
+                base + open.trailing_zeros() as usize,
+                base + WORD_BITS - open.leading_zeros() as usize,
+            )
+        })
+    }
+
+    /// Sets the pixels of word `w` of band row `row` whose bits are set in
+    /// `bits` (bit i: pixel w·64 + i).
+    #[inline(always)]
+    pub(super) fn set_word(&mut self, row: usize, w: usize, bits: u64) {
+        self.words[row * self.words_per_row + w] |= bits;
     }
 
     /// The pixels of word `w` of band row `row` in [lo, hi) that are not

@@ -16,13 +16,29 @@
 //! partial edges, so small atoms and crossing edges differ slightly);
 //! edges between atoms are exact per pixel.
 
-use super::canvas::{BAND_ROWS, PixelBits, to_byte};
+use super::canvas::{BAND_ROWS, PixelBits, WORD_BITS, to_byte};
 use super::disc::{
     DISC_FRACTIONS, EDGE_HALF_WIDTH, OUTLINE_WIDTH, ProjectedAtom, coverage, square_or_never,
 };
 use super::encoding::{DepthScale, MAX_LEVEL, quantize_level};
 
 const NONE: u32 = u32::MAX;
+
+/// Tests set this to draw with the portable loops on an AVX2 machine too.
+#[cfg(test)]
+pub(super) static PORTABLE_ONLY: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
+/// Whether to run the band loops' AVX2 build (the CPU has it; cached by std).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn use_avx2() -> bool {
+    #[cfg(test)]
+    if PORTABLE_ONLY.load(std::sync::atomic::Ordering::Relaxed) {
+        return false;
+    }
+    std::arch::is_x86_feature_detected!("avx2")
+}
 
 /// One band of rows: per pixel the nearest surface among the atoms that
 /// cover its centre, and the atom covering most of it (for the
@@ -85,6 +101,37 @@ impl SurfaceBand {
         &mut self,
         k: u32,
         atom: &ProjectedAtom,
+        footprint: (std::ops::Range<usize>, (usize, usize)),
+        span: impl Fn(usize) -> (usize, usize),
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if use_avx2() {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.add_avx2(k, atom, footprint, span) };
+        }
+        self.add_with(k, atom, footprint, span)
+    }
+
+    /// `add` compiled for AVX2: the run loop is vectorised 8 wide (on
+    /// SSE2 the compiler judges it not worth vectorising). No FMA, so the
+    /// results are the portable code's, bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn add_avx2(
+        &mut self,
+        k: u32,
+        atom: &ProjectedAtom,
+        footprint: (std::ops::Range<usize>, (usize, usize)),
+        span: impl Fn(usize) -> (usize, usize),
+    ) {
+        self.add_with(k, atom, footprint, span)
+    }
+
+    #[inline(always)]
+    fn add_with(
+        &mut self,
+        k: u32,
+        atom: &ProjectedAtom,
         (rows, (x0, x1)): (std::ops::Range<usize>, (usize, usize)),
         span: impl Fn(usize) -> (usize, usize),
     ) {
@@ -94,56 +141,45 @@ impl SurfaceBand {
             return;
         }
         let r = atom.radius_px;
-        // Below −1 when r ≤ 0: such an atom covers no pixel centre.
-        let r_sq = square_or_never(r);
-        let inv_r_sq = if r > 0.0 { 1.0 / (r * r) } else { 0.0 };
-        // Inside this the pixel is wholly covered (no square root needed).
-        let solid_sq = square_or_never(r - EDGE_HALF_WIDTH);
-        // The atom's nearest point: where a surface already drawn is nearer,
-        // no depth is needed.
-        let front = atom.depth - atom.vdw;
-        let settled_at = self.later_front[k as usize];
+        let mut run = Run {
+            k,
+            u: atom.u,
+            dy_sq: 0.0,
+            r,
+            // Below −1 when r ≤ 0: such an atom covers no pixel centre.
+            r_sq: square_or_never(r),
+            inv_r_sq: if r > 0.0 { 1.0 / (r * r) } else { 0.0 },
+            solid_sq: square_or_never(r - EDGE_HALF_WIDTH),
+            depth: atom.depth,
+            vdw: atom.vdw,
+            front: atom.depth - atom.vdw,
+            settled_at: self.later_front[k as usize],
+        };
         for y in rows {
             let (lo, hi) = span(y);
             if lo >= hi {
                 continue;
             }
             let dy = y as f32 + 0.5 - atom.v;
+            run.dy_sq = dy * dy;
             let row = y - self.first_row;
             let at = row * self.width;
-            let (depth, nearest) = (&mut self.depth[at..at + hi], &mut self.nearest[at..at + hi]);
-            let (cover, most_cover) = (
-                &mut self.cover[at..at + hi],
-                &mut self.most_cover[at..at + hi],
-            );
+            // Each word's open pixels as one run, settled ones included:
+            // what they hold is final, so the run leaves them as they are,
+            // and a run without per-pixel branches is vectorised.
             for w in PixelBits::words(lo, hi) {
-                for x in self.settled.unset(row, w, lo, hi) {
-                    let dx = x as f32 + 0.5 - atom.u;
-                    let dist_sq = dx * dx + dy * dy;
-                    if cover[x] < 1.0 {
-                        let c = if dist_sq <= solid_sq {
-                            1.0
-                        } else {
-                            coverage(r, dist_sq.sqrt())
-                        };
-                        if c > cover[x] {
-                            cover[x] = c;
-                            most_cover[x] = k;
-                        }
-                    }
-                    // Only atoms covering the pixel centre take part in the
-                    // depth test, so an edge between atoms has no seam.
-                    if dist_sq <= r_sq && front < depth[x] {
-                        let z = atom.depth - atom.vdw * (1.0 - dist_sq * inv_r_sq).max(0.0).sqrt();
-                        if z < depth[x] {
-                            depth[x] = z;
-                            nearest[x] = k;
-                        }
-                    }
-                    if cover[x] >= 1.0 && depth[x] <= settled_at {
-                        self.settled.set(row, x);
-                    }
-                }
+                let Some((a, b)) = self.settled.unset_extent(row, w, lo, hi) else {
+                    continue;
+                };
+                let bits = run.apply(
+                    a - w * WORD_BITS,
+                    &mut self.depth[at + a..at + b],
+                    &mut self.nearest[at + a..at + b],
+                    &mut self.cover[at + a..at + b],
+                    &mut self.most_cover[at + a..at + b],
+                    a,
+                );
+                self.settled.set_word(row, w, bits);
             }
         }
     }
@@ -155,25 +191,177 @@ impl SurfaceBand {
         atoms: &[ProjectedAtom],
         scale: DepthScale,
         out: &mut [u8],
+        coverage_out: Option<&mut [u8]>,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if use_avx2() {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.write_into_avx2(atoms, scale, out, coverage_out) };
+        }
+        self.write_with(atoms, scale, out, coverage_out)
+    }
+
+    /// `write_into` compiled for AVX2 (no FMA: the same bytes).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn write_into_avx2(
+        &self,
+        atoms: &[ProjectedAtom],
+        scale: DepthScale,
+        out: &mut [u8],
+        coverage_out: Option<&mut [u8]>,
+    ) {
+        self.write_with(atoms, scale, out, coverage_out)
+    }
+
+    /// Shades each row as runs of pixels that one atom shows the same way
+    /// (at their own surface depth, or on its rim at its centre's), so the
+    /// atom is loop-invariant and the run loop vectorises.
+    #[inline(always)]
+    fn write_with(
+        &self,
+        atoms: &[ProjectedAtom],
+        scale: DepthScale,
+        out: &mut [u8],
         mut coverage_out: Option<&mut [u8]>,
     ) {
+        let width = self.width;
         for row in 0..self.rows {
             let y = (self.first_row + row) as f32 + 0.5;
-            for x in 0..self.width {
-                let i = row * self.width + x;
-                let (k, z) = match (self.nearest[i], self.most_cover[i]) {
-                    (NONE, NONE) => continue,
-                    (NONE, k) => (k, atoms[k as usize].depth), // the rim: the surface at ρ = r
-                    (k, _) => (k, self.depth[i]),
-                };
-                let alpha = self.cover[i];
-                let color = shade(&atoms[k as usize], z, (x as f32 + 0.5, y), alpha, scale);
-                out[3 * i..3 * i + 3].copy_from_slice(&color);
-                if let Some(o) = coverage_out.as_deref_mut() {
-                    o[i] = to_byte(alpha * MAX_LEVEL);
+            let at = row * width;
+            let (nearest, most_cover) = (
+                &self.nearest[at..at + width],
+                &self.most_cover[at..at + width],
+            );
+            let mut x = 0;
+            while x < width {
+                let (n, m) = (nearest[x], most_cover[x]);
+                if n == NONE && m == NONE {
+                    x += 1;
+                    continue;
                 }
+                let end = x
+                    + 1
+                    + (x + 1..width)
+                        .take_while(|&j| nearest[j] == n && (n != NONE || most_cover[j] == m))
+                        .count();
+                let (a, b) = (at + x, at + end);
+                let run = ShadeRun {
+                    atom: &atoms[if n != NONE { n } else { m } as usize],
+                    rim: n == NONE,
+                    y,
+                    x0: x,
+                    scale,
+                };
+                run.write(&self.depth[a..b], &self.cover[a..b], &mut out[3 * a..3 * b]);
+                if let Some(o) = coverage_out.as_deref_mut() {
+                    for (o, &alpha) in o[a..b].iter_mut().zip(&self.cover[a..b]) {
+                        *o = to_byte(alpha * MAX_LEVEL);
+                    }
+                }
+                x = end;
             }
         }
+    }
+}
+
+/// Pixels of one image row that one atom shows, from column `x0` on: at
+/// their surface depths, or (`rim`: no atom covers their centres) at the
+/// atom's centre depth, the surface at ρ = r.
+struct ShadeRun<'a> {
+    atom: &'a ProjectedAtom,
+    rim: bool,
+    y: f32,
+    x0: usize,
+    scale: DepthScale,
+}
+
+impl ShadeRun<'_> {
+    /// `shade` for each pixel of the run, into its RGB bytes.
+    #[inline(always)]
+    fn write(&self, depth: &[f32], cover: &[f32], out: &mut [u8]) {
+        let atom = self.atom;
+        let n = depth.len();
+        let (cover, out) = (&cover[..n], &mut out[..3 * n]);
+        // As in `Run::apply`: i32 columns convert in vector registers.
+        let x0 = self.x0 as i32;
+        for j in 0..n {
+            let px = (x0 + j as i32) as f32 + 0.5;
+            let z = if self.rim { atom.depth } else { depth[j] };
+            let color = shade(atom, z, (px, self.y), cover[j], self.scale);
+            out[3 * j..3 * j + 3].copy_from_slice(&color);
+        }
+    }
+}
+
+/// One atom's row segment in the depth test: its parameters, with the
+/// row's squared distance from the centre.
+struct Run {
+    k: u32,
+    u: f32,
+    dy_sq: f32,
+    r: f32,
+    r_sq: f32,
+    inv_r_sq: f32,
+    /// Inside this the pixel is wholly covered (no square root needed).
+    solid_sq: f32,
+    depth: f32,
+    vdw: f32,
+    /// The atom's nearest point: a pixel whose surface is nearer keeps it.
+    front: f32,
+    /// The nearest point of every later atom: a covered pixel at least as
+    /// near is final.
+    settled_at: f32,
+}
+
+impl Run {
+    /// Updates the pixels from image column `x0` on (the slices, one per
+    /// pixel) and returns which are final, as bits from `shift` on.
+    #[inline(always)]
+    fn apply(
+        &self,
+        shift: usize,
+        depth: &mut [f32],
+        nearest: &mut [u32],
+        cover: &mut [f32],
+        most_cover: &mut [u32],
+        x0: usize,
+    ) -> u64 {
+        let n = depth.len();
+        let (nearest, cover, most_cover) =
+            (&mut nearest[..n], &mut cover[..n], &mut most_cover[..n]);
+        // Columns fit i32 (sketches are at most 4096 wide:
+        // `pipeline::SKETCH_SIZES`), and i32 converts to f32 in vector
+        // registers; usize does not.
+        let x0 = x0 as i32;
+        for i in 0..n {
+            let dx = (x0 + i as i32) as f32 + 0.5 - self.u;
+            let dist_sq = dx * dx + self.dy_sq;
+            // The largest coverage of any atom anti-aliases the rim (c ≤ 1,
+            // so a wholly covered pixel never changes). Both square roots
+            // are taken for every pixel: selects vectorise, branches not.
+            let dist = dist_sq.sqrt();
+            let c = if dist_sq <= self.solid_sq {
+                1.0
+            } else {
+                coverage(self.r, dist)
+            };
+            let take = c > cover[i];
+            cover[i] = if take { c } else { cover[i] };
+            most_cover[i] = if take { self.k } else { most_cover[i] };
+            // Only atoms covering the pixel centre take part in the depth
+            // test, so an edge between atoms has no seam.
+            let z = self.depth - self.vdw * (1.0 - dist_sq * self.inv_r_sq).max(0.0).sqrt();
+            let nearer = (dist_sq <= self.r_sq) & (self.front < depth[i]) & (z < depth[i]);
+            depth[i] = if nearer { z } else { depth[i] };
+            nearest[i] = if nearer { self.k } else { nearest[i] };
+        }
+        let mut bits = 0u64;
+        for i in 0..n {
+            let done = (cover[i] >= 1.0) & (depth[i] <= self.settled_at);
+            bits |= u64::from(done) << (shift + i);
+        }
+        bits
     }
 }
 
@@ -201,18 +389,19 @@ pub(super) fn shade(
 /// How much of a pixel `dist_sq` px² from the centre of an atom of radius
 /// `r` px shows the outline: its share of the atom's own coverage in the
 /// ring [r − 1, r], less what the inner disc (2r/3) paints over it, as the
-/// painted modes composite them. None well inside the rim.
+/// painted modes composite them. None well inside the rim. Computed whole
+/// and then selected, so the run loop has no branch.
 #[inline(always)]
 fn outline_share(r: f32, dist_sq: f32) -> f32 {
     let inner = r - (OUTLINE_WIDTH + EDGE_HALF_WIDTH);
-    if inner > 0.0 && dist_sq <= inner * inner {
-        return 0.0;
-    }
     let dist = dist_sq.sqrt();
     let total = coverage(r, dist);
-    if total <= 0.0 {
-        return 0.0;
-    }
     let fill = coverage(r - OUTLINE_WIDTH, dist);
-    (total - fill) / total * (1.0 - coverage(DISC_FRACTIONS[1] * r, dist))
+    let share = (total - fill) / total * (1.0 - coverage(DISC_FRACTIONS[1] * r, dist));
+    let well_inside = (inner > 0.0) & (dist_sq <= inner * inner);
+    if well_inside | (total <= 0.0) {
+        0.0
+    } else {
+        share
+    }
 }

@@ -333,6 +333,11 @@ fn surface_matches_a_brute_force_depth_test() {
         ..Layers::default()
     };
     let sk = draw(&s, SketchMode::Surface, &layers);
+    // The portable band loops draw the same bytes as their AVX2 build.
+    surface::PORTABLE_ONLY.store(true, std::sync::atomic::Ordering::Relaxed);
+    let portable = draw(&s, SketchMode::Surface, &layers);
+    surface::PORTABLE_ONLY.store(false, std::sync::atomic::Ordering::Relaxed);
+    assert!(portable.full == sk.full && portable.coverage == sk.coverage);
     let mut projected = disc::project_atoms(&s, None);
     projected.sort_by(|a, b| a.depth.total_cmp(&b.depth));
     let near = projected
