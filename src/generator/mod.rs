@@ -199,6 +199,11 @@ fn build_session(
     if intra_threads > 0 {
         builder = builder.with_intra_threads(intra_threads).map_err(map)?;
     }
+    if backend.ep == backend::Ep::Cpu {
+        // The process's one CPU arena (see `runtime::shared_cpu_arena`).
+        runtime::shared_cpu_arena(env)?;
+        builder = builder.with_env_allocators().map_err(map)?;
+    }
     // Always name the EP's device: once the OpenVINO plugin is
     // registered, a session that names none may be placed on it.
     let (ep_name, options) = match backend.ep {

@@ -7,8 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use ort::AsPointer;
 use ort::environment::Environment;
-use ort::memory::DeviceType;
+use ort::memory::{AllocationDevice, AllocatorType, DeviceType, MemoryInfo, MemoryType};
 
 use crate::error::ModelError;
 
@@ -22,6 +23,7 @@ const VENV_SITE: &str = ".venv/lib/python3.11/site-packages";
 
 static ENVIRONMENT: OnceLock<Result<Environment, String>> = OnceLock::new();
 static OPENVINO: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+static CPU_ARENA: OnceLock<Result<(), String>> = OnceLock::new();
 
 /// Candidate paths for a library: an explicit path (alone), then `env_var`,
 /// then next to the executable (and its `lib/`), the project's `.venv` from
@@ -147,4 +149,35 @@ fn openvino_offers_cpu(env: &Environment) -> Result<(), String> {
             )
         },
     )
+}
+
+/// Registers one CPU arena allocator with the environment, once per
+/// process, for the CPU EP's sessions to share. Each session's own arena
+/// keeps the buffers of its largest run (~1 GB a model at 1024²), so three
+/// models held ~3.5 GB after warm-up, past the Deployment's 3 GiB; one
+/// arena holds the largest run's (runs on it at once add up). An arena
+/// freed after each run instead (no arena) made renders 2.5× slower.
+pub fn shared_cpu_arena(env: &Environment) -> Result<(), ModelError> {
+    let result = CPU_ARENA.get_or_init(|| {
+        let info = MemoryInfo::new(
+            AllocationDevice::CPU,
+            0,
+            AllocatorType::Arena,
+            MemoryType::Default,
+        )
+        .map_err(|e| e.to_string())?;
+        let create = ort::api().CreateAndRegisterAllocator;
+        // SAFETY: both pointers are live for the call (ONNX Runtime copies
+        // what it keeps); a null arena config means the defaults; the
+        // returned status is taken over and released by `result_from_status`.
+        unsafe {
+            ort::Error::result_from_status(create(
+                env.ptr().cast_mut(),
+                info.ptr(),
+                std::ptr::null(),
+            ))
+        }
+        .map_err(|e| format!("cannot register the shared CPU arena: {e}"))
+    });
+    result.clone().map_err(ModelError::Runtime)
 }
