@@ -356,39 +356,13 @@ async fn styles_readyz_and_metrics_report_the_test_models_backend() {
     )
     .unwrap();
     assert_eq!(st["styles"][0]["style"], "test");
-    if !common::openvino_serves_this_cpu() {
-        // The CPU EP serves it, and /readyz says why.
-        assert_eq!(
-            st["styles"][0]["models"][0]["backend"],
-            serde_json::json!({"ep": "cpu", "precision": "f32"})
-        );
-        let ready: serde_json::Value = c
-            .get(s.url("/readyz"))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
-        assert!(
-            ready["openvino_unavailable"]
-                .as_str()
-                .is_some_and(|e| e.contains(common::NOT_SERVED_BY_OPENVINO)),
-            "{ready}"
-        );
-        let m = metrics_text(&c, &s).await;
-        assert!(
-            m.contains(
-                r#"prot2prot_model_backend_info{ep="cpu",model="test-unet",precision="f32"} 1"#
-            ),
-            "{m}"
-        );
-        return;
-    }
-    // The test model records no bf16 tolerance: OpenVINO f32 serves it.
+    // The test model records no bf16 tolerance: OpenVINO f32 serves it,
+    // or the CPU EP where the plugin does not serve this CPU.
+    let openvino = common::openvino_serves_this_cpu();
+    let ep = if openvino { "openvino" } else { "cpu" };
     assert_eq!(
         st["styles"][0]["models"][0]["backend"],
-        serde_json::json!({"ep": "openvino", "precision": "f32"})
+        serde_json::json!({"ep": ep, "precision": "f32"})
     );
     let ready = c.get(s.url("/readyz")).send().await.unwrap();
     assert_eq!(ready.status(), 200);
@@ -396,22 +370,26 @@ async fn styles_readyz_and_metrics_report_the_test_models_backend() {
     let m0 = &ready["models"][0];
     assert_eq!(
         (m0["ep"].as_str(), m0["precision"].as_str()),
-        (Some("openvino"), Some("f32")),
+        (Some(ep), Some("f32")),
         "{ready}"
     );
     assert_eq!(m0["reference"]["passed"], true, "{ready}");
-    assert!(
+    let why = if openvino {
         m0["fallbacks"][0]
             .as_str()
             .unwrap()
-            .contains("no bf16 tolerance"),
-        "{ready}"
-    );
+            .contains("no bf16 tolerance")
+    } else {
+        ready["openvino_unavailable"]
+            .as_str()
+            .is_some_and(|e| e.contains(common::NOT_SERVED_BY_OPENVINO))
+    };
+    assert!(why, "why the better backends were passed over: {ready}");
     let m = metrics_text(&c, &s).await;
     assert!(
-        m.contains(
-            r#"prot2prot_model_backend_info{ep="openvino",model="test-unet",precision="f32"} 1"#
-        ),
+        m.contains(&format!(
+            r#"prot2prot_model_backend_info{{ep="{ep}",model="test-unet",precision="f32"}} 1"#
+        )),
         "{m}"
     );
 }
