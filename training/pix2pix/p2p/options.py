@@ -4,6 +4,7 @@ resumed run must keep."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from . import data as D
@@ -88,7 +89,9 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
                    help="start G from shipped models instead (p2p/onnx_import.py), an entry per style in the "
                         "run's order, e.g. models/manifest.json:simple_surf-512,chalk-512,chalk-512; D starts fresh")
     g.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
-    g.add_argument("--bf16", action="store_true", help="bfloat16 autocast (CPU or CUDA)")
+    g.add_argument("--bf16", action="store_true",
+                   help="bfloat16 autocast (CUDA, or a CPU with AMX or AVX512-BF16; elsewhere float32, with a "
+                        "warning: emulated bf16 was ~50x slower)")
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = torch default)")
     g.add_argument("--ckpt-every", type=int, default=500)
     g.add_argument("--ckpt-minutes", type=float, default=10.0,
@@ -125,7 +128,22 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
             ap.error("--tune-heads trains heads on a trained trunk: give --init-from or --init-from-onnx")
     if a.init_from_onnx is not None and (a.resume or a.init_from is not None):
         ap.error("--init-from-onnx starts a new run; it cannot be combined with --resume or --init-from")
+    if a.bf16 and a.device == "cpu" and not cpu_has_native_bf16():
+        # Measured on a 2-core AMD EPYC (AVX2 only), 256², L1 only: 17 s a step in bf16, 0.35 s in float32.
+        # The run's logs and checkpoints record what ran (bf16 false).
+        print("train.py: warning: --bf16 ignored: this CPU has neither AMX nor AVX512-BF16, and emulated bf16 "
+              "autocast is ~50x slower than float32; training in float32", file=sys.stderr)
+        a.bf16 = False
     return a
+
+
+def cpu_has_native_bf16() -> bool:
+    """Whether the CPU computes bf16 natively (as the Rust service decides: src/generator/backend.rs)."""
+    try:
+        flags = next((l.split() for l in open("/proc/cpuinfo") if l.startswith("flags")), [])
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
 def config_dict(args: argparse.Namespace) -> dict:
