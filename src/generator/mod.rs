@@ -216,13 +216,7 @@ fn build_session(
         ),
         backend::Ep::Cpu => (CPU_EP, Vec::new()),
     };
-    let devices: Vec<_> = env
-        .devices()
-        .filter(|d| {
-            d.ep().is_ok_and(|n| n == ep_name)
-                && d.hardware_device().ty() == ort::memory::DeviceType::CPU
-        })
-        .collect();
+    let devices: Vec<_> = runtime::cpu_devices(env, ep_name).collect();
     if devices.is_empty() {
         return Err(ModelError::Backend(format!(
             "ONNX Runtime offers no CPU device for {ep_name}"

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use ort::AsPointer;
+use ort::device::Device;
 use ort::environment::Environment;
 use ort::memory::{AllocationDevice, AllocatorType, DeviceType, MemoryInfo, MemoryType};
 
@@ -130,14 +131,11 @@ pub fn register_openvino(env: &Environment, explicit: Option<&Path>) -> Result<P
 /// Intel devices only (its factory skips any other vendor), so on an AMD
 /// server every model is served by the CPU EP, and this says why.
 fn openvino_offers_cpu(env: &Environment) -> Result<(), String> {
-    let cpu_device = |ep: &str| {
-        env.devices()
-            .find(|d| d.ep().is_ok_and(|n| n == ep) && d.hardware_device().ty() == DeviceType::CPU)
-    };
-    if cpu_device(super::OPENVINO_EP).is_some() {
+    if cpu_devices(env, super::OPENVINO_EP).next().is_some() {
         return Ok(());
     }
-    let vendor = cpu_device(super::CPU_EP)
+    let vendor = cpu_devices(env, super::CPU_EP)
+        .next()
         .and_then(|d| d.hardware_device().vendor().ok().map(str::to_owned))
         .unwrap_or_default();
     Err(
@@ -149,6 +147,13 @@ fn openvino_offers_cpu(env: &Environment) -> Result<(), String> {
             )
         },
     )
+}
+
+/// The CPU devices ONNX Runtime offers for the execution provider `ep`.
+pub fn cpu_devices<'e>(env: &'e Environment, ep: &str) -> impl Iterator<Item = Device<'e>> {
+    env.devices().filter(move |d| {
+        d.ep().is_ok_and(|n| n == ep) && d.hardware_device().ty() == DeviceType::CPU
+    })
 }
 
 /// Registers one CPU arena allocator with the environment, once per

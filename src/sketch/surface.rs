@@ -172,12 +172,11 @@ impl SurfaceBand {
                     continue;
                 };
                 let bits = run.apply(
-                    a - w * WORD_BITS,
+                    a,
                     &mut self.depth[at + a..at + b],
                     &mut self.nearest[at + a..at + b],
                     &mut self.cover[at + a..at + b],
                     &mut self.most_cover[at + a..at + b],
-                    a,
                 );
                 self.settled.set_word(row, w, bits);
             }
@@ -316,17 +315,18 @@ struct Run {
 
 impl Run {
     /// Updates the pixels from image column `x0` on (the slices, one per
-    /// pixel) and returns which are final, as bits from `shift` on.
+    /// pixel, within one bitmask word) and returns which are final, as
+    /// that word's bits.
     #[inline(always)]
     fn apply(
         &self,
-        shift: usize,
+        x0: usize,
         depth: &mut [f32],
         nearest: &mut [u32],
         cover: &mut [f32],
         most_cover: &mut [u32],
-        x0: usize,
     ) -> u64 {
+        let shift = x0 % WORD_BITS;
         let n = depth.len();
         let (nearest, cover, most_cover) =
             (&mut nearest[..n], &mut cover[..n], &mut most_cover[..n]);
