@@ -10,7 +10,11 @@ fully convolutional, so one set of weights accepts any H, W divisible by
 
 Upsampling is configurable: `nearest` / `bilinear` (resize-convolution: resize
 x2, then a 3x3 convolution; avoids the checkerboard artefacts of strided
-transposed convolutions, Odena et al. 2016) or `convtranspose` (the original).
+transposed convolutions, Odena et al. 2016), `convtranspose` (the original) or
+`lowres` (the 3x3 convolution at the lower resolution, then bilinear x2: a
+quarter of resize-convolution's multiply-adds, which are most of a render's;
+the outermost level keeps nearest resize-convolution, so the output is drawn
+at full resolution).
 
 A multi-style generator (arch["styles"]) is the same U-Net with 3 output
 channels per style: every layer but the last convolution is shared, so the
@@ -25,7 +29,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-UPSAMPLE_MODES = ("nearest", "bilinear", "convtranspose")
+UPSAMPLE_MODES = ("nearest", "bilinear", "convtranspose", "lowres")
 # Channels of the inner levels, in units of ngf: pix2pix's.
 DEFAULT_INNER_MULT = 8
 
@@ -38,6 +42,9 @@ def _norm(c: int) -> nn.Module:
 def _upconv(cin: int, cout: int, mode: str) -> list[nn.Module]:
     if mode == "convtranspose":
         return [nn.ConvTranspose2d(cin, cout, kernel_size=4, stride=2, padding=1)]
+    if mode == "lowres":
+        return [nn.Conv2d(cin, cout, kernel_size=3, padding=1, padding_mode="reflect"),
+                nn.Upsample(scale_factor=2, mode="bilinear", align_corners=False)]
     if mode == "nearest":
         up = nn.Upsample(scale_factor=2, mode="nearest")
     elif mode == "bilinear":
@@ -61,7 +68,9 @@ class UnetBlock(nn.Module):
         downconv = nn.Conv2d(cin, inner, kernel_size=4, stride=2, padding=1)  # with bias, as the original does under instance norm
         if outermost:
             down = [downconv]
-            up = [nn.ReLU(True), *_upconv(inner * 2, outer, upsample), nn.Tanh()]
+            # Full resolution is drawn by a resize-convolution whatever the inner levels use.
+            up = [nn.ReLU(True), *_upconv(inner * 2, outer, "nearest" if upsample == "lowres" else upsample),
+                  nn.Tanh()]
             layers = down + [sub] + up
         elif innermost:
             down = [nn.LeakyReLU(0.2, True), downconv]
