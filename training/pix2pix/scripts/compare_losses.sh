@@ -48,10 +48,13 @@ eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi
 # from the nearest atom surface, redrawn from each view's scene.json) and surface
 # (version p2p-surface-1: the visible sphere surfaces, depth-tested per pixel),
 # surface2 (p2p-surface-2: surface's blue on a square-root depth scale), innerN
-# (the U-Net's levels at 1/16 of the size and below N·ngf wide; pix2pix: 8) and
-# lowres (--upsample lowres: the decoder convolves before upsampling), e.g.
+# (the U-Net's levels at 1/16 of the size and below N·ngf wide; pix2pix: 8),
+# lowres (--upsample lowres: the decoder convolves before upsampling) and ngfN
+# (the U-Net's width: N channels at full size, multiples of N below; 32 here,
+# pix2pix 64), e.g.
 # l1_ssim50_grad100, l1_ssim50_gan0.1, l1_ssim50_rare10, l1_ssim50_nodrop,
-# l1_ssim50_nojitter, l1_ssim50_nojitter_near, l1_ssim50_nojitter_surface2_inner16.
+# l1_ssim50_nojitter, l1_ssim50_nojitter_near, l1_ssim50_nojitter_surface2_inner16,
+# l1_ssim50_nojitter_surface2_lowres_ngf48.
 args_of() {
     local gan=0 term args=""
     IFS=_ read -ra terms <<<"$1"
@@ -68,9 +71,10 @@ args_of() {
             surface2) args+=" --sketch-version p2p-surface-2" ;;
             inner[0-9]*) args+=" --inner-mult ${term#inner}" ;;
             lowres) args+=" --upsample lowres" ;;
+            ngf[0-9]*) args+=" --ngf ${term#ngf}" ;;
             gan) gan=1 ;;
             gan[0-9]*) gan="${term#gan}" ;;
-            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop, nojitter, near, surface, surface2, innerN, lowres)" >&2; return 1 ;;
+            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop, nojitter, near, surface, surface2, innerN, lowres, ngfN)" >&2; return 1 ;;
         esac
     done
     echo "--lambda-gan $gan$args"
