@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from p2p.bf16 import measure
+from p2p.sessions import BackendUnavailable
 
 
 def main(argv=None) -> int:
@@ -28,7 +29,10 @@ def main(argv=None) -> int:
     manifest = json.loads(path.read_text())
     for m in manifest["models"]:
         g = m["golden"]
-        t = measure(a.models / m["file"], a.models / g["input"], a.models / g["output"], m.get("output", "render"))
+        try:
+            t = measure(a.models / m["file"], a.models / g["input"], a.models / g["output"], m.get("output", "render"))
+        except BackendUnavailable as e:
+            sys.exit(f"error: {e}; run this on an Intel CPU (one with AMX or AVX512-BF16 for the fast path)")
         measured = t.pop("measured")
         g["bf16"] = t
         print(f"{m['id']}: bf16 max |diff| {measured['max_abs']:.4f}, mean {measured['mean_abs'] * 127.5:.3f} grey "

@@ -47,7 +47,7 @@ from p2p.checkpoint import CheckpointError
 from p2p.checkpoint import load as load_checkpoint
 from p2p.paths import sha256
 from p2p.networks import build_generator
-from p2p.sessions import make_session
+from p2p.sessions import BackendUnavailable, make_session
 from p2p.split_graph import SplitError, split_file, weights_name
 
 OPSET = 17
@@ -318,13 +318,21 @@ def _export(args, stage: list[Path]) -> int:
         if shapes != {(1, 3, s, s)}:
             raise ExportError(f"model outputs at {s}x{s} have shapes {sorted(shapes)}")
 
-    # The bf16 fast path (OpenVINO EP) gets a tolerance measured on the golden input, per output.
+    # The bf16 fast path (OpenVINO EP) gets a tolerance measured on the golden input, per output;
+    # where the plugin cannot run, none (the service then serves the model in f32 only).
     bf16 = {}
-    for st in styles:
-        bf16[st] = measure_bf16(files[st], gin_path, gout_paths[st], outputs[st])
-        m = bf16[st].pop("measured")
-        print(f"OpenVINO bf16 on the golden input ({outputs[st]}): max |diff| {m['max_abs']:.4f}, "
-              f"mean {m['mean_abs'] * 127.5:.3f} grey levels")
+    try:
+        for st in styles:
+            bf16[st] = measure_bf16(files[st], gin_path, gout_paths[st], outputs[st])
+            m = bf16[st].pop("measured")
+            print(f"OpenVINO bf16 on the golden input ({outputs[st]}): max |diff| {m['max_abs']:.4f}, "
+                  f"mean {m['mean_abs'] * 127.5:.3f} grey levels")
+    except BackendUnavailable as e:
+        bf16 = {}
+        print(f"warning: no bf16 tolerance recorded ({e}): the service serves {', '.join(ids.values())} in f32 "
+              f"only until `bf16_tolerance.py --models {final_dir}` runs on a CPU the plugin serves (one with AMX "
+              f"or AVX512-BF16 for the fast path); tests/reference.rs refuses shipped models without one",
+              file=sys.stderr)
     digests = {st: sha256(files[st]) for st in styles}
     spe = ck["schedule"]["steps_per_epoch"]
     provenance = {
@@ -388,7 +396,7 @@ def _export(args, stage: list[Path]) -> int:
             "output": outputs[st],
             "sketch_version": ck["data"]["sketch_version"],
             "golden": {"input": gin_path.name, "output": gout_paths[st].name, "tolerance": args.tolerance,
-                       "bf16": bf16[st]},
+                       **({"bf16": bf16[st]} if st in bf16 else {})},
             "provenance": {**provenance, **({"styles": styles} if multi else {})},
             "quality": {},
         }

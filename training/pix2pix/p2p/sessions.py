@@ -15,6 +15,20 @@ import onnxruntime as ort
 BACKENDS = ("cpu", "openvino-f32", "openvino-bf16")
 
 
+class BackendUnavailable(RuntimeError):
+    """The backend cannot run on this machine (not a fault of the model)."""
+
+
+def _cpu_vendor() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("vendor_id"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
 def _openvino_cpu_devices():
     import onnxruntime_ep_openvino as ovep
 
@@ -23,7 +37,9 @@ def _openvino_cpu_devices():
     devices = [d for d in ort.get_ep_devices()
                if d.ep_name == ovep.get_ep_name() and d.ep_metadata.get("ov_device") == "CPU"]
     if not devices:
-        raise RuntimeError("the OpenVINO plugin offers no CPU device")
+        # Its device factory skips CPUs of other vendors (as the Rust loader reports, runtime.rs).
+        raise BackendUnavailable(f"the OpenVINO plugin offers no CPU device: it serves Intel CPUs only, and this "
+                                 f"CPU's vendor is {_cpu_vendor()}")
     return devices
 
 
