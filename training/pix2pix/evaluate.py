@@ -38,7 +38,7 @@ from tqdm import tqdm
 from p2p import data as D
 from p2p import fidelity as F
 from p2p.paths import DEFAULT_EVAL_DIR
-from p2p.sessions import BACKENDS, make_session
+from p2p.sessions import BACKENDS, BackendUnavailable, make_session
 
 PSNR_CAP = 100.0  # identical images have infinite PSNR, which JSON cannot hold
 
@@ -222,8 +222,12 @@ def main(argv=None) -> int:
         except D.DataError:
             extra_views = []  # optional: not built at this size
 
-    sess = make_session(model_path, args.backend, args.threads)
-    other = make_session(model_path, args.against, args.threads) if args.against else None
+    try:
+        sess = make_session(model_path, args.backend, args.threads)
+        other = make_session(model_path, args.against, args.threads) if args.against else None
+    except BackendUnavailable as e:
+        print(f"error: --backend/--against: {e}", file=sys.stderr)
+        return 4  # as the Rust CLI for an execution provider it cannot use
 
     def measure(vs, sks, tgs, split, ins=None):
         ins = sks if ins is None else ins
