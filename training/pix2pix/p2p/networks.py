@@ -14,7 +14,7 @@ transposed convolutions, Odena et al. 2016), `convtranspose` (the original) or
 `lowres` (the 3x3 convolution at the lower resolution, then bilinear x2: a
 quarter of resize-convolution's multiply-adds, which are most of a render's;
 the outermost level keeps nearest resize-convolution, so the output is drawn
-at full resolution).
+at full resolution, and so does the innermost, whose input is 1x1 at 128²).
 
 A multi-style generator (arch["styles"]) is the same U-Net with 3 output
 channels per style: every layer but the last convolution is shared, so the
@@ -74,7 +74,8 @@ class UnetBlock(nn.Module):
             layers = down + [sub] + up
         elif innermost:
             down = [nn.LeakyReLU(0.2, True), downconv]
-            up = [nn.ReLU(True), *_upconv(inner, outer, upsample), _norm(outer)]
+            # Reflect padding needs more than one pixel, and this level costs little anyway.
+            up = [nn.ReLU(True), *_upconv(inner, outer, "nearest" if upsample == "lowres" else upsample), _norm(outer)]
             layers = down + up
         else:
             down = [nn.LeakyReLU(0.2, True), downconv, _norm(inner)]
