@@ -7,6 +7,7 @@ sys.path.
     data        dataset reader, size conversion, .npy cache, tensor conversions (as in Rust)
     networks    U-Net generator, 70x70 PatchGAN, weight init, the per-style head
     sketch_codes  the sketch's rare-element codes, as a pixel mask (numpy only)
+    cpuinfo     this CPU's vendor and native bf16, from /proc/cpuinfo
     sessions    onnxruntime sessions as the Rust loader makes them (cpu, openvino-f32/-bf16)
     bf16        a model's bf16 (OpenVINO) reference tolerance
     options     train.py's command line

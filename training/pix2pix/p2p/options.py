@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import cpuinfo
 from . import data as D
 from .networks import DEFAULT_INNER_MULT, UPSAMPLE_MODES
 from .paths import DEFAULT_RUNS
@@ -128,22 +129,13 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
             ap.error("--tune-heads trains heads on a trained trunk: give --init-from or --init-from-onnx")
     if a.init_from_onnx is not None and (a.resume or a.init_from is not None):
         ap.error("--init-from-onnx starts a new run; it cannot be combined with --resume or --init-from")
-    if a.bf16 and a.device == "cpu" and not cpu_has_native_bf16():
+    if a.bf16 and a.device == "cpu" and not cpuinfo.has_native_bf16():
         # Measured on a 2-core AMD EPYC (AVX2 only), 256², L1 only: 17 s a step in bf16, 0.35 s in float32.
         # The run's logs and checkpoints record what ran (bf16 false).
         print("train.py: warning: --bf16 ignored: this CPU has neither AMX nor AVX512-BF16, and emulated bf16 "
               "autocast is ~50x slower than float32; training in float32", file=sys.stderr)
         a.bf16 = False
     return a
-
-
-def cpu_has_native_bf16() -> bool:
-    """Whether the CPU computes bf16 natively (as the Rust service decides: src/generator/backend.rs)."""
-    try:
-        flags = next((l.split() for l in open("/proc/cpuinfo") if l.startswith("flags")), [])
-    except OSError:
-        return False
-    return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
 def config_dict(args: argparse.Namespace) -> dict:

@@ -12,21 +12,13 @@ from pathlib import Path
 
 import onnxruntime as ort
 
+from . import cpuinfo
+
 BACKENDS = ("cpu", "openvino-f32", "openvino-bf16")
 
 
 class BackendUnavailable(RuntimeError):
     """The backend cannot run on this machine (not a fault of the model)."""
-
-
-def _cpu_vendor() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("vendor_id"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown"
 
 
 def _openvino_cpu_devices():
@@ -39,7 +31,7 @@ def _openvino_cpu_devices():
     if not devices:
         # Its device factory skips CPUs of other vendors (as the Rust loader reports, runtime.rs).
         raise BackendUnavailable(f"the OpenVINO plugin offers no CPU device: it serves Intel CPUs only, and this "
-                                 f"CPU's vendor is {_cpu_vendor()}")
+                                 f"CPU's vendor is {cpuinfo.vendor()}")
     return devices
 
 
