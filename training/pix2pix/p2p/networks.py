@@ -66,16 +66,16 @@ class UnetBlock(nn.Module):
         self.outermost = outermost
         cin = outer if cin is None else cin
         downconv = nn.Conv2d(cin, inner, kernel_size=4, stride=2, padding=1)  # with bias, as the original does under instance norm
+        # lowres keeps resize-convolution at both ends: full resolution is drawn by it, and the innermost
+        # input is 1x1 at 128² (too small for reflect padding) and costs little anyway.
+        edge = "nearest" if upsample == "lowres" else upsample
         if outermost:
             down = [downconv]
-            # Full resolution is drawn by a resize-convolution whatever the inner levels use.
-            up = [nn.ReLU(True), *_upconv(inner * 2, outer, "nearest" if upsample == "lowres" else upsample),
-                  nn.Tanh()]
+            up = [nn.ReLU(True), *_upconv(inner * 2, outer, edge), nn.Tanh()]
             layers = down + [sub] + up
         elif innermost:
             down = [nn.LeakyReLU(0.2, True), downconv]
-            # Reflect padding needs more than one pixel, and this level costs little anyway.
-            up = [nn.ReLU(True), *_upconv(inner, outer, "nearest" if upsample == "lowres" else upsample), _norm(outer)]
+            up = [nn.ReLU(True), *_upconv(inner, outer, edge), _norm(outer)]
             layers = down + up
         else:
             down = [nn.LeakyReLU(0.2, True), downconv, _norm(inner)]
