@@ -5,7 +5,11 @@ For each view k (0 <= k < --views) a seeded RNG (seed, split, k) picks a
 structure, an augmentation and a viewport; the sketch CLI writes the sketch,
 the simple sketch and the scene JSON, and the teacher renderer renders every
 style from that scene JSON. A view is finished when its meta.json exists;
-re-running skips finished views, so an interrupted run just continues.
+re-running skips finished views, so an interrupted run just continues. A
+finished view built with a --styles subset gets the styles it lacks on a
+later run that asks for them (e.g. the styles a round trains first, the rest
+later): the same images, since each style is rendered from the scene JSON
+with the view's own seed.
 
     training/.venv/bin/python training/dataset/make_dataset.py --views 1000
     training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100
@@ -301,26 +305,7 @@ def run_view(k: int, plan: dict, args, view_dir: Path) -> dict:
     if scene.get("atoms_drawn", 0) == 0:
         return {"skipped": "no atoms drawn"}
     timings = {"sketch_s": round(t_sketch, 3)}
-    renders = {}
-    # All styles in one Blender process: the scene JSON is the only shared input.
-    cmd = [sys.executable, str(RENDER), "--scene", str(view_dir / "scene.json"), "--style", ",".join(args.styles),
-           "--out", str(view_dir / "{style}.png"), "--seed", str(plan["render_seed"]),
-           "--threads", str(args.threads), "--quiet", "--stats"]
-    if args.samples:
-        cmd += ["--samples", str(args.samples)]
-    t = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        raise RuntimeError(f"render {','.join(args.styles)} failed for view {k}: {p.stderr.strip()[-2000:]}")
-    lines = [json.loads(line) for line in p.stdout.strip().splitlines() if line.startswith("{")]
-    if [r.get("style") for r in lines] != list(args.styles):
-        raise RuntimeError(f"render for view {k} reported {len(lines)} styles, expected {args.styles}")
-    timings["render_all_s"] = round(time.perf_counter() - t, 3)
-    for stats in lines:
-        style = stats["style"]
-        timings[f"{style}_s"] = stats["total_s"]
-        renders[style] = {"file": f"{style}.png", "samples": stats["samples"], "render_s": stats["render_s"],
-                          "focus_distance": stats["focus_distance"]}
+    renders = render_styles(k, args.styles, plan["render_seed"], args, view_dir, timings)
     if inp.parent == view_dir:
         inp.unlink()  # the edited PDB is reproducible from the seed; do not keep it
     aug = {k2: v for k2, v in plan["augmentation"].items() if k2 not in ("h_roll", "rare_seed", "protonate_ok")}
@@ -334,6 +319,53 @@ def run_view(k: int, plan: dict, args, view_dir: Path) -> dict:
         "seed": args.seed, "render_seed": plan["render_seed"], "files": {"sketch": "sketch.png", "simple": "simple.png",
         "scene": "scene.json", **{s: r["file"] for s, r in renders.items()}}, "renders": renders, "timings": timings,
     }
+
+
+def render_styles(k: int, styles: list[str], render_seed: int, args, view_dir: Path, timings: dict) -> dict:
+    """Renders `styles` from the view's scene JSON in one Blender process (the scene JSON is the
+    only shared input, and each style is seeded alone, so a style rendered later is the image a
+    run of all styles makes); adds their times to `timings`, returns their `renders` entries."""
+    cmd = [sys.executable, str(RENDER), "--scene", str(view_dir / "scene.json"), "--style", ",".join(styles),
+           "--out", str(view_dir / "{style}.png"), "--seed", str(render_seed),
+           "--threads", str(args.threads), "--quiet", "--stats"]
+    if args.samples:
+        cmd += ["--samples", str(args.samples)]
+    t = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"render {','.join(styles)} failed for view {k}: {p.stderr.strip()[-2000:]}")
+    lines = [json.loads(line) for line in p.stdout.strip().splitlines() if line.startswith("{")]
+    if [r.get("style") for r in lines] != list(styles):
+        raise RuntimeError(f"render for view {k} reported {len(lines)} styles, expected {styles}")
+    timings["render_all_s"] = round(timings.get("render_all_s", 0.0) + time.perf_counter() - t, 3)
+    renders = {}
+    for stats in lines:
+        style = stats["style"]
+        timings[f"{style}_s"] = stats["total_s"]
+        renders[style] = {"file": f"{style}.png", "samples": stats["samples"], "render_s": stats["render_s"],
+                          "focus_distance": stats["focus_distance"]}
+    return renders
+
+
+def backfill_styles(k: int, meta: dict, args, view_dir: Path) -> dict | None:
+    """A finished view without some of the styles asked for (it was built with a --styles
+    subset): renders those and returns the merged meta, or None when none is missing."""
+    if "skipped" in meta:
+        return None
+    missing = [s for s in args.styles if s not in meta.get("renders", {})]
+    if not missing:
+        return None
+    timings = dict(meta.get("timings", {}))
+    renders = {**meta.get("renders", {}), **render_styles(k, missing, meta["render_seed"], args, view_dir, timings)}
+    renders = {s: renders[s] for s in STYLES if s in renders}  # STYLES' order, as a full run writes them
+    files = {**meta["files"], **{s: r["file"] for s, r in renders.items()}}
+    return {**meta, "files": files, "renders": renders, "timings": timings}
+
+
+def write_meta(view_dir: Path, meta: dict) -> None:
+    tmp = view_dir / "meta.json.tmp"
+    tmp.write_text(json.dumps(meta))
+    tmp.replace(view_dir / "meta.json")
 
 
 def view_rng(seed: int, split: str, k: int) -> random.Random:
@@ -359,7 +391,8 @@ def main(argv=None):
     ap.add_argument("--split", choices=("train", "test", "nucleic"), default="train",
                     help="train: all but the hold-out; test: hold-out only; nucleic: new views of the training RNA")
     ap.add_argument("--size", type=int, default=512)
-    ap.add_argument("--styles", default=",".join(STYLES), help=f"comma-separated subset of {','.join(STYLES)}")
+    ap.add_argument("--styles", default=",".join(STYLES), help=f"comma-separated subset of {','.join(STYLES)}; finished views without one of "
+                         "them are given it")
     ap.add_argument("--samples", type=int, default=None, help="override per-style Cycles samples")
     ap.add_argument("--seed", type=int, default=0, help="dataset seed")
     ap.add_argument("--threads", type=int, default=0, help="render threads (0 = all cores)")
@@ -375,6 +408,7 @@ def main(argv=None):
     bad = [s for s in args.styles if s not in STYLES]
     if bad:
         ap.error(f"unknown styles {bad}; choose from {STYLES}")
+    args.styles = [s for s in STYLES if s in args.styles]  # one order in every meta.json
     if not args.bin.is_file():
         ap.error(f"sketch CLI not found at {args.bin}: run `cargo build --release` or pass --bin")
     if args.nice:
@@ -398,11 +432,22 @@ def main(argv=None):
 
     from tqdm import tqdm
 
-    done = failed = skipped = 0
+    done = failed = skipped = backfilled = 0
     ids = range(args.first, args.first + args.views)
     for k in tqdm(ids, desc=f"{args.split}/{args.size}", unit="view", dynamic_ncols=True):
         view_dir = out_dir / "views" / f"{k:06d}"
         if (view_dir / "meta.json").is_file():
+            try:
+                meta = backfill_styles(k, json.loads((view_dir / "meta.json").read_text()), args, view_dir)
+            except Exception as e:  # the view stays as it was; retried on the next run
+                failed += 1
+                log.error("view %d: rendering its missing styles failed: %s", k, e)
+                tqdm.write(f"view {k}: rendering its missing styles failed: {e}", file=sys.stderr)
+                continue
+            if meta is not None:
+                write_meta(view_dir, meta)
+                backfilled += 1
+                log.info("view %d: styles added: %s", k, json.dumps(meta["timings"]))
             done += 1
             continue
         rng = view_rng(args.seed, args.split, k)
@@ -419,14 +464,14 @@ def main(argv=None):
             skipped += 1
             log.warning("view %d (%s) skipped: %s", k, plan["structure"], meta["skipped"])
             meta = {"view": k, "structure": plan["structure"], "skipped": meta["skipped"], "viewport_requested": plan["viewport"]}
-        tmp = view_dir / "meta.json.tmp"
-        tmp.write_text(json.dumps(meta))
-        tmp.replace(view_dir / "meta.json")
+        write_meta(view_dir, meta)
         done += 1
         log.info("view %d done in %.1fs: %s %s", k, time.perf_counter() - t, plan["structure"], json.dumps(meta.get("timings")))
     n = rebuild_metadata(out_dir)
-    log.info("end: %d finished (%d skipped), %d failed; metadata.jsonl has %d views", done, skipped, failed, n)
-    print(f"{done} views finished ({skipped} skipped), {failed} failed; {out_dir}/metadata.jsonl has {n} views")
+    log.info("end: %d finished (%d skipped, %d given missing styles), %d failed; metadata.jsonl has %d views",
+             done, skipped, backfilled, failed, n)
+    print(f"{done} views finished ({skipped} skipped, {backfilled} given missing styles), {failed} failed; "
+          f"{out_dir}/metadata.jsonl has {n} views")
     return 1 if failed else 0
 
 
