@@ -28,10 +28,15 @@ def main(argv=None):
     for r, v in enumerate(a.views):
         for c, name in enumerate(COLUMNS):
             p = v / f"{name}.png"
+            x, y = pad + c * (t + pad), head + pad + r * (t + pad)
+            if name != "sketch" and not p.is_file():
+                # A style not rendered yet (make_dataset.py --styles): the tile says so.
+                draw.text((x + 4, y + t // 2), "not rendered", fill=(255, 255, 255))
+                continue
             if not p.is_file():
                 raise SystemExit(f"error: {p} missing")
             im = Image.open(p).convert("RGB").resize((t, t), Image.LANCZOS)
-            sheet.paste(im, (pad + c * (t + pad), head + pad + r * (t + pad)))
+            sheet.paste(im, (x, y))
     a.out.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(a.out, optimize=True)
 
