@@ -88,6 +88,9 @@ fn bench(c: &mut Criterion) {
     c.bench_function("5iy4_1024_surface2", |b| {
         b.iter(|| sketch::draw(&scene, SketchMode::Surface2, &Layers::default()))
     });
+    c.bench_function("5iy4_1024_dist60_surface3", |b| {
+        b.iter(|| sketch::draw(&close, SketchMode::Surface3, &Layers::default()))
+    });
     c.bench_function("5iy4_1024_dist60_draw_only", |b| {
         b.iter(|| sketch::draw(&close, SketchMode::Precise, &Layers::default()))
     });

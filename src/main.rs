@@ -253,7 +253,8 @@ struct SketchArgs {
     /// Sketch encoding: precise (chalk_shadow's model), near (depth from the nearest
     /// atom surface: a candidate), surface (the visible sphere surfaces, depth-tested
     /// per pixel: the simple_surf and chalk models), surface2 (surface on a square-root
-    /// depth scale: a candidate) or compat (the original's quirks).
+    /// depth scale: a candidate), surface3 (surface2 with lines where spheres
+    /// intersect: a candidate) or compat (the original's quirks).
     #[arg(long, value_enum, default_value_t = SketchMode::default())]
     mode: SketchMode,
 }

@@ -40,6 +40,9 @@ pub(super) struct ProjectedAtom {
     pub code: (u8, u8),
     /// Selection group (0: none; g: mask g − 1).
     pub group: u8,
+    /// Its position in `project_atoms`' list: which atom a pixel shows,
+    /// across bands (`Surface3`'s creases).
+    pub id: u32,
 }
 
 /// Projects the scene's atoms; `groups` gives each frame atom's selection
@@ -49,7 +52,8 @@ pub(super) fn project_atoms(scene: &Scene, groups: Option<&[u8]>) -> Vec<Project
     scene
         .atoms
         .iter()
-        .map(|a| {
+        .enumerate()
+        .map(|(id, a)| {
             let (u, v) = proj.project(a.pos);
             ProjectedAtom {
                 depth: geometry::depth(a.pos),
@@ -59,6 +63,7 @@ pub(super) fn project_atoms(scene: &Scene, groups: Option<&[u8]>) -> Vec<Project
                 vdw: a.radius,
                 code: element_code(a.class),
                 group: groups.map_or(0, |g| g[a.index as usize]),
+                id: id as u32,
             }
         })
         .collect()

@@ -20,15 +20,19 @@ pub enum SketchMode {
     /// `Surface` with blue on a square-root depth scale (finer steps near
     /// the front, where close-up spheres are large).
     Surface2,
+    /// `Surface2` with a line where two spheres intersect (the crease the
+    /// teacher shades between bonded atoms).
+    Surface3,
     Compat,
 }
 
 impl SketchMode {
-    pub const ALL: [SketchMode; 5] = [
+    pub const ALL: [SketchMode; 6] = [
         SketchMode::Precise,
         SketchMode::Near,
         SketchMode::Surface,
         SketchMode::Surface2,
+        SketchMode::Surface3,
         SketchMode::Compat,
     ];
 
@@ -39,13 +43,22 @@ impl SketchMode {
             SketchMode::Near => "p2p-near-1",
             SketchMode::Surface => "p2p-surface-1",
             SketchMode::Surface2 => "p2p-surface-2",
+            SketchMode::Surface3 => "p2p-surface-3",
             SketchMode::Compat => "p2p-compat-1",
         }
     }
 
     /// Whether the full sketch is the per-pixel sphere depth test (`surface.rs`).
     pub fn is_surface(self) -> bool {
-        matches!(self, SketchMode::Surface | SketchMode::Surface2)
+        matches!(
+            self,
+            SketchMode::Surface | SketchMode::Surface2 | SketchMode::Surface3
+        )
+    }
+
+    /// Whether sphere intersections get a line (`surface::draw_creases`).
+    pub fn creases(self) -> bool {
+        self == SketchMode::Surface3
     }
 
     pub fn from_version(v: &str) -> Option<SketchMode> {
@@ -115,12 +128,15 @@ impl DepthScale {
                 per_angstrom: MAX_LEVEL / d_max,
                 sqrt: false,
             },
-            SketchMode::Near | SketchMode::Surface | SketchMode::Surface2 => {
+            SketchMode::Near
+            | SketchMode::Surface
+            | SketchMode::Surface2
+            | SketchMode::Surface3 => {
                 let origin = d_near().clamp(0.0, d_max);
                 DepthScale {
                     origin,
                     per_angstrom: MAX_LEVEL / (d_max - origin).max(NEAR_MIN_SPAN),
-                    sqrt: mode == SketchMode::Surface2,
+                    sqrt: matches!(mode, SketchMode::Surface2 | SketchMode::Surface3),
                 }
             }
         }

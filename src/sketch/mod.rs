@@ -4,7 +4,7 @@
 //! (B = 255·d/d_max in `Precise` and `Compat`: near is dark, as in the
 //! original code). Pixels are composited in floating point and rounded once.
 //!
-//! Five modes, versioned so a model is never fed a sketch it was not
+//! Six modes, versioned so a model is never fed a sketch it was not
 //! trained on:
 //! - `Precise` (chalk_shadow's model): sub-pixel centres and radii, the
 //!   gradient's depth offsets in Å (vdw·√(1−f²)) and the outline drawn just
@@ -23,6 +23,10 @@
 //!   blue on the square root of `Near`'s scale, so large close-up spheres
 //!   get fine depth steps instead of wide terraces; the simple variant
 //!   (colorization's depth fade) stays `Near`'s.
+//! - `Surface3` (a candidate encoding): `Surface2` with a 1 px line where
+//!   two spheres intersect (`surface::draw_creases`), the crease the
+//!   teacher shades between bonded atoms of one element, which the other
+//!   modes show only as a kink in the blue.
 //! - `Compat` (the original's quirks): centres truncated to integers, disc
 //!   radii floored, depth offsets taken in pixels, the outline stroked on
 //!   the disc edge. For original-style models.
@@ -36,7 +40,8 @@
 //!   back, with the opacity bitmask that skips hidden pixels.
 //! - `raster.rs`: bins atoms into bands, paints the bands in parallel and
 //!   paints one disc into a band.
-//! - `surface.rs`: the surface modes' per-pixel depth test over one band.
+//! - `surface.rs`: the surface modes' per-pixel depth test over one band,
+//!   and `Surface3`'s crease lines over the whole image.
 //! - `tests.rs`: pixels of small scenes against hand-computed values.
 
 use image::{GrayImage, RgbImage};

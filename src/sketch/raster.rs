@@ -10,7 +10,7 @@ use super::disc::{
     self, Disc, EDGE_HALF_WIDTH, ProjectedAtom, REACH_PAST_RADIUS, coverage, square_or_never,
 };
 use super::encoding::DepthScale;
-use super::surface::SurfaceBand;
+use super::surface::{self, SurfaceBand};
 use super::{Layers, Sketch, SketchMode};
 use crate::scene::Scene;
 
@@ -103,6 +103,8 @@ struct BandOut<'a> {
     coverage: Option<&'a mut [u8]>,
     /// Each group's mask.
     masks: Vec<&'a mut [u8]>,
+    /// Which atom each pixel shows (`Surface3`'s creases).
+    ids: Option<&'a mut [u32]>,
 }
 
 /// `buf` cut into `count` bands of `band_bytes` (all `None` without it).
@@ -143,6 +145,11 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
             mask_bands[band].push(rows);
         }
     }
+    let mut ids = mode.creases().then(|| vec![u32::MAX; size * size]);
+    let mut id_bands: Vec<Option<&mut [u32]>> = match ids.as_deref_mut() {
+        Some(ids) => ids.chunks_mut(band_pixels).map(Some).collect(),
+        None => (0..band_count).map(|_| None).collect(),
+    };
     let outs: Vec<BandOut> = full_img
         .as_mut()
         .chunks_mut(band_pixels * 3)
@@ -153,11 +160,13 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
         ))
         .zip(bands(coverage_img.as_deref_mut(), band_pixels, band_count))
         .zip(mask_bands)
-        .map(|(((full, simple), coverage), masks)| BandOut {
+        .zip(id_bands.drain(..))
+        .map(|((((full, simple), coverage), masks), ids)| BandOut {
             full,
             simple,
             coverage,
             masks,
+            ids,
         })
         .collect();
     // Bands are independent: draw them in parallel, each worker reusing
@@ -206,6 +215,9 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
                     paint_surface_atom(k as u32, a, sb, simple, rows_of_band);
                 }
                 sb.write_into(band_atoms, scale, out.full, out.coverage);
+                if let Some(ids) = out.ids {
+                    sb.write_ids_into(band_atoms, ids);
+                }
             }
             if let Some(canvas) = simple_canvas.as_ref() {
                 if let Some(o) = out.simple {
@@ -215,6 +227,9 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
             }
         },
     );
+    if let Some(ids) = &ids {
+        surface::draw_creases(&atoms, ids, size, scale, full_img.as_mut());
+    }
     Sketch {
         full: full_img,
         simple: simple_img,

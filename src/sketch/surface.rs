@@ -16,6 +16,8 @@
 //! partial edges, so small atoms and crossing edges differ slightly);
 //! edges between atoms are exact per pixel.
 
+use rayon::prelude::*;
+
 use super::canvas::{BAND_ROWS, PixelBits, WORD_BITS, to_byte};
 use super::disc::{
     DISC_FRACTIONS, EDGE_HALF_WIDTH, OUTLINE_WIDTH, ProjectedAtom, coverage, square_or_never,
@@ -262,6 +264,84 @@ impl SurfaceBand {
             }
         }
     }
+}
+
+impl SurfaceBand {
+    /// Writes which atom each pixel of the band shows (`ProjectedAtom::id`;
+    /// `NONE` where no atom covers the pixel centre) into its rows of `out`.
+    pub(super) fn write_ids_into(&self, atoms: &[ProjectedAtom], out: &mut [u32]) {
+        let n = self.rows * self.width;
+        for (o, &k) in out[..n].iter_mut().zip(&self.nearest[..n]) {
+            *o = if k == NONE {
+                NONE
+            } else {
+                atoms[k as usize].id
+            };
+        }
+    }
+}
+
+/// Atoms whose projected radius is under this (px) get no crease lines: at
+/// a few pixels wide an atom would be all line (as for the rim outline,
+/// whose inner discs keep small atoms' colour).
+pub(super) const CREASE_MIN_RADIUS_PX: f32 = 4.0;
+
+/// `Surface3`: a 1 px line in the outline's depth grey where two spheres
+/// intersect. A pixel gets it when a 4-neighbour shows another atom, each
+/// atom's disc covers the other's pixel centre (their surfaces cross between
+/// the two pixels: one atom's rim over another, where the nearer disc does
+/// not reach the neighbour, is the rim outline's), and its own atom is the
+/// farther of the two (centre depth, then list order), so the line is one
+/// pixel wide, on the rear sphere. `ids` is the whole image's
+/// `SurfaceBand::write_ids_into`, so lines cross band edges unbroken.
+pub(super) fn draw_creases(
+    atoms: &[ProjectedAtom],
+    ids: &[u32],
+    size: usize,
+    scale: DepthScale,
+    full: &mut [u8],
+) {
+    let covers = |a: &ProjectedAtom, x: usize, y: usize| {
+        let (dx, dy) = (x as f32 + 0.5 - a.u, y as f32 + 0.5 - a.v);
+        dx * dx + dy * dy <= square_or_never(a.radius_px)
+    };
+    let behind = |a: &ProjectedAtom, b: &ProjectedAtom| {
+        a.depth > b.depth || (a.depth == b.depth && a.id > b.id)
+    };
+    full.par_chunks_mut(3 * size)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for x in 0..size {
+                let i = y * size + x;
+                let Some(a) = atoms.get(ids[i] as usize) else {
+                    continue;
+                };
+                if a.radius_px < CREASE_MIN_RADIUS_PX {
+                    continue;
+                }
+                let neighbours = [
+                    (x > 0).then(|| (x - 1, y)),
+                    (x + 1 < size).then(|| (x + 1, y)),
+                    (y > 0).then(|| (x, y - 1)),
+                    (y + 1 < size).then(|| (x, y + 1)),
+                ];
+                let crease = neighbours.into_iter().flatten().any(|(qx, qy)| {
+                    let q = ids[qy * size + qx];
+                    q != a.id
+                        && atoms.get(q as usize).is_some_and(|b| {
+                            b.radius_px >= CREASE_MIN_RADIUS_PX
+                                && covers(b, x, y)
+                                && covers(a, qx, qy)
+                                && behind(a, b)
+                        })
+                });
+                if crease {
+                    // A covered pixel centre: wholly covered, so alpha is 1.
+                    let grey = to_byte(quantize_level(scale.level(a.depth)));
+                    row[3 * x..3 * x + 3].fill(grey);
+                }
+            }
+        });
 }
 
 /// Pixels of one image row that one atom shows, from column `x0` on: at

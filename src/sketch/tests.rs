@@ -304,6 +304,77 @@ fn surface_splits_overlapping_atoms_where_the_spheres_meet() {
     assert!(px(&a, 525, 512)[2] < px(&a, 540, 512)[2]);
 }
 
+/// The pixels where `Surface3` differs from `Surface2`.
+fn crease_pixels(atoms: Vec<SceneAtom>) -> Vec<(u32, u32, [u8; 3])> {
+    let s = scene(1024, atoms);
+    let (with, without) = (
+        draw(&s, SketchMode::Surface3, &Layers::default()).full,
+        draw(&s, SketchMode::Surface2, &Layers::default()).full,
+    );
+    with.enumerate_pixels()
+        .filter(|&(x, y, p)| p.0 != px(&without, x, y))
+        .map(|(x, y, p)| (x, y, p.0))
+        .collect()
+}
+
+/// The N and O of `surface_splits_overlapping_atoms_where_the_spheres_meet`
+/// (r ≈ 22 px, O 0.01 Å farther): `Surface3` adds one grey pixel per row
+/// where their spheres meet, on the rear atom's (O's) side of the seam, and
+/// nothing else; the input order does not matter.
+#[test]
+fn surface3_lines_where_two_spheres_intersect() {
+    let (n, o) = (atom("N", -0.75, 0.0, 100.0), atom("O", 0.75, 0.0, 100.01));
+    let line = crease_pixels(vec![n, o]);
+    assert!(line.len() > 20, "{} crease pixels", line.len());
+    assert_eq!(crease_pixels(vec![o, n]), line);
+    let on_row = |y: u32| line.iter().filter(|p| p.1 == y).count();
+    assert_eq!(on_row(512), 1);
+    assert_eq!(on_row(500), 1);
+    let plain = draw(
+        &scene(1024, vec![n, o]),
+        SketchMode::Surface2,
+        &Layers::default(),
+    )
+    .full;
+    for &(x, y, c) in &line {
+        assert!(c[0] == c[1] && c[1] == c[2], "grey, not {c:?}");
+        assert!((505..=520).contains(&x), "column {x}");
+        // O's code (0, 255), or near the rims O's blended with its outline.
+        let [r, g, _] = px(&plain, x, y);
+        assert!(g > r, "O's pixel, not ({r}, {g})");
+    }
+}
+
+/// The seam of two atoms one above the other lies on a band edge (row 512,
+/// `BAND_ROWS` 64): the line is drawn across it, one pixel per column.
+#[test]
+fn surface3_lines_cross_band_edges() {
+    let line = crease_pixels(vec![
+        atom("C", 0.0, -0.75, 100.0),
+        atom("C", 0.0, 0.75, 100.01),
+    ]);
+    assert_eq!(line.iter().filter(|p| p.0 == 512).count(), 1);
+    assert_eq!(line.iter().filter(|p| p.0 == 520).count(), 1);
+}
+
+/// No line where one atom's rim lies over another that it does not
+/// intersect (the rim outline marks that), nor between atoms of a few
+/// pixels (they would be all line).
+#[test]
+fn surface3_lines_no_rims_and_no_small_atoms() {
+    assert_eq!(
+        crease_pixels(vec![atom("C", 0.0, 0.0, 100.0), atom("C", 1.0, 0.0, 105.0)]),
+        vec![]
+    );
+    assert_eq!(
+        crease_pixels(vec![
+            atom("C", -0.75, 0.0, 1000.0),
+            atom("C", 0.75, 0.0, 1000.01)
+        ]),
+        vec![]
+    );
+}
+
 /// `Surface`'s culling (settled pixels, skipped depths, bands) changes
 /// nothing: a few hundred atoms of mixed radii, across band and bitmask
 /// word boundaries, against every atom tested at every pixel.

@@ -47,7 +47,8 @@ eval_dir() { if [ -n "$multi" ]; then echo "$1/eval-$2"; else echo "$1/eval"; fi
 # targets keep the teacher's pixels), near (sketches of version p2p-near-1, depth
 # from the nearest atom surface, redrawn from each view's scene.json) and surface
 # (version p2p-surface-1: the visible sphere surfaces, depth-tested per pixel),
-# surface2 (p2p-surface-2: surface's blue on a square-root depth scale), innerN
+# surface2 (p2p-surface-2: surface's blue on a square-root depth scale), surface3
+# (p2p-surface-3: surface2 with a line where two spheres intersect), innerN
 # (the U-Net's levels at 1/16 of the size and below N·ngf wide; pix2pix: 8),
 # lowres (--upsample lowres: the decoder convolves before upsampling) and ngfN
 # (the U-Net's width: N channels at full size, multiples of N below; 32 here,
@@ -69,12 +70,13 @@ args_of() {
             near) args+=" --sketch-version p2p-near-1" ;;
             surface) args+=" --sketch-version p2p-surface-1" ;;
             surface2) args+=" --sketch-version p2p-surface-2" ;;
+            surface3) args+=" --sketch-version p2p-surface-3" ;;
             inner[0-9]*) args+=" --inner-mult ${term#inner}" ;;
             lowres) args+=" --upsample lowres" ;;
             ngf[0-9]*) args+=" --ngf ${term#ngf}" ;;
             gan) gan=1 ;;
             gan[0-9]*) gan="${term#gan}" ;;
-            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop, nojitter, near, surface, surface2, innerN, lowres, ngfN)" >&2; return 1 ;;
+            *) echo "error: unknown term $term in variant $1 (ssimN, gradN, rareN, gan, ganN, nodrop, nojitter, near, surface, surface2, surface3, innerN, lowres, ngfN)" >&2; return 1 ;;
         esac
     done
     echo "--lambda-gan $gan$args"
