@@ -107,10 +107,10 @@ struct BandOut<'a> {
     ids: Option<&'a mut [u32]>,
 }
 
-/// `buf` cut into `count` bands of `band_bytes` (all `None` without it).
-fn bands(buf: Option<&mut [u8]>, band_bytes: usize, count: usize) -> Vec<Option<&mut [u8]>> {
+/// `buf` cut into `count` bands of `band_len` elements (all `None` without it).
+fn bands<T>(buf: Option<&mut [T]>, band_len: usize, count: usize) -> Vec<Option<&mut [T]>> {
     match buf {
-        Some(b) => b.chunks_mut(band_bytes).map(Some).collect(),
+        Some(b) => b.chunks_mut(band_len).map(Some).collect(),
         None => (0..count).map(|_| None).collect(),
     }
 }
@@ -146,10 +146,6 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
         }
     }
     let mut ids = mode.creases().then(|| vec![u32::MAX; size * size]);
-    let mut id_bands: Vec<Option<&mut [u32]>> = match ids.as_deref_mut() {
-        Some(ids) => ids.chunks_mut(band_pixels).map(Some).collect(),
-        None => (0..band_count).map(|_| None).collect(),
-    };
     let outs: Vec<BandOut> = full_img
         .as_mut()
         .chunks_mut(band_pixels * 3)
@@ -160,7 +156,7 @@ pub(super) fn draw(scene: &Scene, mode: SketchMode, layers: &Layers) -> Sketch {
         ))
         .zip(bands(coverage_img.as_deref_mut(), band_pixels, band_count))
         .zip(mask_bands)
-        .zip(id_bands.drain(..))
+        .zip(bands(ids.as_deref_mut(), band_pixels, band_count))
         .map(|((((full, simple), coverage), masks), ids)| BandOut {
             full,
             simple,

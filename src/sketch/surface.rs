@@ -185,6 +185,19 @@ impl SurfaceBand {
         }
     }
 
+    /// Writes which atom each pixel of the band shows (`ProjectedAtom::id`;
+    /// `NONE` where no atom covers the pixel centre) into its rows of `out`.
+    pub(super) fn write_ids_into(&self, atoms: &[ProjectedAtom], out: &mut [u32]) {
+        let n = self.rows * self.width;
+        for (o, &k) in out[..n].iter_mut().zip(&self.nearest[..n]) {
+            *o = if k == NONE {
+                NONE
+            } else {
+                atoms[k as usize].id
+            };
+        }
+    }
+
     /// Writes the band into its rows of the RGB image (background black)
     /// and, if asked, of the coverage.
     pub(super) fn write_into(
@@ -266,25 +279,10 @@ impl SurfaceBand {
     }
 }
 
-impl SurfaceBand {
-    /// Writes which atom each pixel of the band shows (`ProjectedAtom::id`;
-    /// `NONE` where no atom covers the pixel centre) into its rows of `out`.
-    pub(super) fn write_ids_into(&self, atoms: &[ProjectedAtom], out: &mut [u32]) {
-        let n = self.rows * self.width;
-        for (o, &k) in out[..n].iter_mut().zip(&self.nearest[..n]) {
-            *o = if k == NONE {
-                NONE
-            } else {
-                atoms[k as usize].id
-            };
-        }
-    }
-}
-
 /// Atoms whose projected radius is under this (px) get no crease lines: at
 /// a few pixels wide an atom would be all line (as for the rim outline,
 /// whose inner discs keep small atoms' colour).
-pub(super) const CREASE_MIN_RADIUS_PX: f32 = 4.0;
+const CREASE_MIN_RADIUS_PX: f32 = 4.0;
 
 /// `Surface3`: a 1 px line in the outline's depth grey where two spheres
 /// intersect. A pixel gets it when a 4-neighbour shows another atom, each
