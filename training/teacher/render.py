@@ -367,6 +367,10 @@ def _setup_floor(bpy, scene: Scene, style: Style):
     """
     lo, hi, centre, extent = _bounds(scene)
     y_floor = lo[1] - style.floor_gap * extent
+    if y_floor >= 0.0:
+        # The camera (world y = 0) is at or below the floor, which would hide the
+        # molecule above it: no floor, as the service draws it (src/floor.rs).
+        return None
     h = 1e5  # effectively infinite: the horizon stays white too
     mesh = bpy.data.meshes.new("floor")
     verts = [(-h, y_floor, -h), (h, y_floor, -h), (h, y_floor, h), (-h, y_floor, h)]

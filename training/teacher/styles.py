@@ -7,7 +7,14 @@ shallow light paths.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+# The chalk styles' studio rig (sun lamps, floor, sky, levels), shared with the
+# service, which draws chalk_shadow's floor shadow from it (src/floor.rs).
+STUDIO_RIG = Path(__file__).resolve().parents[2] / "src" / "studio.json"
+_RIG = json.loads(STUDIO_RIG.read_text())
 
 
 def _srgb_to_linear(c: float) -> float:
@@ -71,20 +78,17 @@ class Style:
     world_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     lights: tuple = field(default_factory=tuple)  # see STUDIO_LIGHTS
     floor: bool = False
-    floor_gap: float = 0.05  # fraction of the bounding radius between atoms and floor
-    floor_albedo: tuple[float, float, float] = (0.8, 0.8, 0.8)
-    floor_emission: float = 0.5  # camera-only white added to the floor (see _setup_floor)
+    floor_gap: float = _RIG["floor_gap"]  # fraction of the bounding radius between atoms and floor
+    floor_albedo: tuple[float, float, float] = (_RIG["floor_albedo"],) * 3
+    floor_emission: float = _RIG["floor_emission"]  # camera-only white added to the floor (see _setup_floor)
     transparent: bool = False  # transparent film (alpha) instead of an in-camera white background
-    white_level: float = 0.995  # linear value mapped to 255 (levels step)
+    white_level: float = _RIG["white_level"]  # linear value mapped to 255 (levels step)
 
 
 # Sun lamps: (direction the light comes from, in Blender world [x right, y up,
-# z towards the camera]; angular diameter in degrees (softness); strength).
-STUDIO_LIGHTS = (
-    ((-0.5, 1.0, 0.7), 20.0, 3.0),  # key: upper left, in front
-    ((1.0, 0.1, 0.6), 30.0, 0.7),  # fill: right
-    ((0.3, 0.5, -1.0), 20.0, 0.8),  # rim: behind
-)
+# z towards the camera]; angular diameter in degrees (softness); strength):
+# key (upper left, in front), fill (right), rim (behind).
+STUDIO_LIGHTS = tuple((tuple(lt["from"]), lt["angle_deg"], lt["strength"]) for lt in _RIG["lights"])
 
 STYLES = {
     "simple_surf": Style(
@@ -109,7 +113,7 @@ STYLES = {
         ao_strength=0.7,
         fog_strength=0.45,
         dof_strength=0.003,
-        world_strength=0.25,
+        world_strength=_RIG["chalk_world_strength"],
         lights=STUDIO_LIGHTS,
     ),
     # Test-only: coverage alpha of the atoms, no lighting, no DoF/fog. A narrow
