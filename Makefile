@@ -227,6 +227,7 @@ test-training: build training/.venv/.installed
 bench: setup
 	cargo bench --locked --bench sketch
 	cargo bench --locked --bench inference
+	cargo bench --locked --bench floor
 
 clean:
 	cargo clean

@@ -4,7 +4,8 @@
 //! Stages, one module each: [`structure`] (PDB/mmCIF input) → [`viewport`]
 //! and [`scene`] (camera; geometry in [`geometry`]) → [`sketch`] →
 //! [`generator`] (ONNX Runtime; models in [`models`]) → [`colorize`]
-//! (selections in [`selection`]) → [`alpha`] (transparent backgrounds) →
+//! (selections in [`selection`]) → [`floor`] (chalk_shadow's ground
+//! shadow) → [`alpha`] (transparent backgrounds) →
 //! [`encode`] (PNG, WebP, JPEG). [`pipeline`] strings them together for every caller;
 //! [`animation`] plans frames and renders each through it. The HTTP
 //! service (`server`) is the default feature `server`; without it nothing
@@ -20,6 +21,7 @@ pub mod batch;
 pub mod colorize;
 pub mod encode;
 pub mod error;
+pub mod floor;
 pub mod generator;
 pub mod geometry;
 pub mod models;

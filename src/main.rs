@@ -35,6 +35,8 @@ enum Command {
     Sketch(SketchArgs),
     /// Draw the sketch of a scene JSON (from `sketch --scene-out`) again, at any size: the same atoms and camera.
     Redraw(RedrawArgs),
+    /// Add chalk_shadow's floor shadow, computed from a scene JSON, to a render of it over white (as the service does for a model with `floor_shadow`).
+    Floor(FloorArgs),
     /// Print what a structure file holds (format, frames, atoms, elements, what the filters dropped) as JSON.
     Inspect(StructureArgs),
     /// Run every model's in-process reference check and print the differences.
@@ -250,9 +252,9 @@ struct SketchArgs {
     /// Also write the scene JSON (camera-space atoms, radii, elements, projection).
     #[arg(long)]
     scene_out: Option<PathBuf>,
-    /// Sketch encoding: precise (chalk_shadow's model), near (depth from the nearest
+    /// Sketch encoding: precise (the dataset's sketches), near (depth from the nearest
     /// atom surface: a candidate), surface (the visible sphere surfaces, depth-tested
-    /// per pixel: the simple_surf and chalk models), surface2 (surface on a square-root
+    /// per pixel: the shipped models), surface2 (surface on a square-root
     /// depth scale: a candidate), surface3 (surface2 with lines where spheres
     /// intersect: a candidate) or compat (the original's quirks).
     #[arg(long, value_enum, default_value_t = SketchMode::default())]
@@ -277,6 +279,18 @@ struct RedrawArgs {
     /// same views.
     #[arg(long, value_parser = SketchMode::parse_version)]
     sketch_version: Option<SketchMode>,
+}
+
+#[derive(Args)]
+struct FloorArgs {
+    /// Scene JSON written by `sketch --scene-out`.
+    scene: PathBuf,
+    /// The render over white (PNG, any size: the scene is placed at it).
+    #[arg(long)]
+    render: PathBuf,
+    /// Output PNG.
+    #[arg(long, short)]
+    out: PathBuf,
 }
 
 /// Failures, with the exit code each maps to.
@@ -306,6 +320,7 @@ fn main() -> ExitCode {
         Command::Animate(a) => animate(*a),
         Command::Sketch(a) => sketch(a),
         Command::Redraw(a) => redraw(a),
+        Command::Floor(a) => add_floor(a),
         Command::Inspect(a) => inspect(a),
         Command::Verify(a) => verify(a),
         Command::Models(a) => list_models(a),
@@ -550,6 +565,34 @@ fn redraw(a: RedrawArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn add_floor(a: FloorArgs) -> Result<(), Failure> {
+    let text = std::fs::read_to_string(&a.scene)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.scene.display())))?;
+    let mut render = image::open(&a.render)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.render.display())))?
+        .to_rgb8();
+    let (w, h) = render.dimensions();
+    if w != h {
+        return Err(Failure::Input(format!(
+            "{}: the render is {w}×{h}; renders are square",
+            a.render.display()
+        )));
+    }
+    let layers = Layers {
+        coverage: true,
+        ..Layers::default()
+    };
+    let s = pipeline::sketch_scene(&text, w, None, &layers)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.scene.display())))?;
+    let coverage = s
+        .sketch
+        .coverage
+        .as_ref()
+        .expect("coverage layer requested");
+    prot2prot::floor::add_to(&mut render, &s.scene, coverage);
+    write_png(&a.out, &render)
+}
+
 fn inspect(a: StructureArgs) -> Result<(), Failure> {
     let json = serde_json::to_string_pretty(&prot2prot::structure::inspect(&a.load()?))
         .map_err(|e| Failure::Other(e.to_string()))?;
@@ -663,11 +706,14 @@ fn list_models(a: ModelArgs) -> Result<(), Failure> {
             });
         }
         let size = sizes.join(" + ");
-        let output = if shared {
+        let mut output = if shared {
             format!(" (output {})", m.output)
         } else {
             String::new()
         };
+        if m.floor_shadow {
+            output.push_str(" + the computed floor shadow");
+        }
         let scaled = m.scaled_sizes(u32::MAX);
         let scaled = if scaled.is_empty() {
             String::new()

@@ -74,6 +74,11 @@ pub struct ModelEntry {
     /// Sizes served beyond `sizes` (absent: only `sizes`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scaling: Option<Scaling>,
+    /// The renders get the studio floor's ground shadow, computed from the
+    /// scene and added to the generator's output (`floor`): chalk_shadow
+    /// served by the chalk generator.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub floor_shadow: bool,
 }
 
 /// Tensors a graph keeps in a separate file (ONNX external data). The

@@ -11,6 +11,7 @@ use crate::alpha::{self, Background};
 use crate::colorize::{self, Colorize, Mask};
 use crate::encode::Pixels;
 use crate::error::{Error, Result};
+use crate::floor;
 use crate::generator;
 use crate::models::{LoadedModel, Registry};
 use crate::scene::Scene;
@@ -30,6 +31,7 @@ pub const DEFAULT_STYLE: &str = "simple_surf";
 pub struct Timings {
     pub sketch: f64,
     pub inference: f64,
+    /// After the generator: colorize and the floor shadow.
     pub colorize: f64,
 }
 
@@ -164,7 +166,7 @@ pub fn prepare<'m>(
     let groups = req.selections.resolve(structure.frame(req.frame)?)?;
     let layers = Layers {
         simple: req.colorize.is_some(),
-        coverage: req.background == Background::Transparent,
+        coverage: req.background == Background::Transparent || model.entry.floor_shadow,
         groups: groups.as_ref().map(|g| Groups {
             of_atom: &g.of_atom,
             count: g.tints.len(),
@@ -187,7 +189,8 @@ pub fn prepare<'m>(
 }
 
 /// The second half: generator, colorize (the whole molecule, then each
-/// selection), then the transparent cut-out.
+/// selection), the floor shadow where the model's entry asks for it, then
+/// the transparent cut-out.
 pub fn finish(p: Prepared, req: &RenderRequest) -> Result<Rendered> {
     let t1 = Instant::now();
     // A scaled size: the network runs at a listed size on the same scene
@@ -218,14 +221,23 @@ pub fn finish(p: Prepared, req: &RenderRequest) -> Result<Rendered> {
             .collect();
         image = colorize::apply_all(&image, simple, &tints);
     }
+    if p.model.entry.floor_shadow {
+        let coverage = sketch.coverage.as_ref().ok_or_else(|| {
+            Error::Encode("the floor shadow needs the sketch's coverage layer".into())
+        })?;
+        floor::add_to(&mut image, &p.sketched.scene, coverage);
+    }
     let t3 = Instant::now();
-    let transparent = sketch.coverage.as_ref().map(|coverage| {
-        alpha::cut_out(
-            &image,
-            coverage,
-            alpha::casts_floor_shadow(&p.model.entry.style),
-        )
-    });
+    let transparent = (req.background == Background::Transparent)
+        .then_some(sketch.coverage.as_ref())
+        .flatten()
+        .map(|coverage| {
+            alpha::cut_out(
+                &image,
+                coverage,
+                alpha::casts_floor_shadow(&p.model.entry.style),
+            )
+        });
     Ok(Rendered {
         image,
         transparent,

@@ -823,3 +823,85 @@ fn binary_cif_inspects_and_renders_like_its_mmcif() {
         (256, 256)
     );
 }
+
+/// `floor` adds chalk_shadow's computed ground shadow to a render of a
+/// scene: below the molecule (the floor is under it, the key light comes
+/// from above), nothing above the horizon, the molecule's inside untouched.
+#[test]
+fn floor_shadows_the_floor_under_the_molecule_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_owned();
+    let o = run(&[
+        "sketch",
+        common::structure("examples/5iy4.pdb").to_str().unwrap(),
+        "--size",
+        "256",
+        "--viewport",
+        r#"{"dist": 150}"#,
+        "--out",
+        &p("sketch.png"),
+        "--scene-out",
+        &p("scene.json"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A white render with a grey molecule where the sketch has atoms.
+    let sketch = image::open(p("sketch.png")).unwrap().to_rgb8();
+    let render = image::RgbImage::from_fn(256, 256, |x, y| {
+        let atom = sketch.get_pixel(x, y).0 != [0, 0, 0];
+        image::Rgb(if atom { [180; 3] } else { [255; 3] })
+    });
+    render.save(p("render.png")).unwrap();
+    let o = run(&[
+        "floor",
+        &p("scene.json"),
+        "--render",
+        &p("render.png"),
+        "--out",
+        &p("out.png"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = image::open(p("out.png")).unwrap().to_rgb8();
+    let (mut shadow_below, mut changed_above, mut inner, mut inner_changed) = (0, 0, 0, 0);
+    for (x, y, px) in out.enumerate_pixels() {
+        let before = render.get_pixel(x, y);
+        // Inside the molecule (atoms all around) nothing changes but
+        // sub-pixel gaps; its rim blends with the floor as the teacher's
+        // pixel filter does.
+        let atom = |x: u32, y: u32| sketch.get_pixel(x, y).0 != [0, 0, 0];
+        let inside = (x.saturating_sub(1)..=(x + 1).min(255))
+            .all(|xx| (y.saturating_sub(1)..=(y + 1).min(255)).all(|yy| atom(xx, yy)));
+        if inside {
+            inner += 1;
+            inner_changed += (px != before) as u32;
+        } else if px != before {
+            if y < 128 {
+                changed_above += 1;
+            } else if px.0[0] < 245 {
+                shadow_below += 1;
+            }
+        }
+    }
+    assert_eq!(changed_above, 0, "the floor is drawn above the horizon");
+    assert!(
+        inner > 5000 && inner_changed * 100 < inner,
+        "{inner_changed} of {inner} pixels inside the molecule changed"
+    );
+    assert!(
+        shadow_below > 500,
+        "only {shadow_below} shadowed floor pixels"
+    );
+    // A render that is not square is an input error naming the file.
+    image::RgbImage::new(256, 128).save(p("wide.png")).unwrap();
+    fails(
+        &[
+            "floor",
+            &p("scene.json"),
+            "--render",
+            &p("wide.png"),
+            "--out",
+            &p("x.png"),
+        ],
+        3,
+        "wide.png: the render is 256×128",
+    );
+}
