@@ -187,6 +187,7 @@ def main(argv=None) -> int:
         model_path, style, model_id = args.manifest.parent / entry["file"], entry["style"], entry["id"]
         output = entry.get("output", "render")  # a multi-style file has one output per style
         version = entry["sketch_version"]  # the model is fed the sketches it was trained on
+    floor_shadow = bool(entry and entry.get("floor_shadow"))
     size = args.size or entry["sizes"][0]
     if not model_path.is_file():
         print(f"error: model file not found: {model_path}", file=sys.stderr)
@@ -238,6 +239,8 @@ def main(argv=None) -> int:
             teacher = np.asarray(tgs[i])
             if out.shape != teacher.shape:  # --infer-size: upscale the model's output
                 out = np.asarray(Image.fromarray(out).resize(teacher.shape[1::-1], Image.LANCZOS))
+            if floor_shadow:  # as the service serves the entry: the computed floor added to the render
+                out = D.add_floor_shadow(v, out, args.bin)
             ssim, psnr = metrics(teacher, out)
             sketch = np.asarray(sks[i])
             out_rows.append({"view": v.id, "split": split, "structure": v.meta["structure"], "dist": round(v.dist, 2),

@@ -177,6 +177,25 @@ def redraw_sketch(view: View, size: int, binary: Path, version: str | None = Non
         return _load_rgb(out)
 
 
+def add_floor_shadow(view: View, render: np.ndarray, binary: Path) -> np.ndarray:
+    """`render` (a render of `view` over white, any size) with chalk_shadow's floor shadow added by the
+    CLI from scene.json (`prot2prot floor`: what the service does for a manifest entry with
+    `floor_shadow`)."""
+    scene_path = view.dir / view.meta.get("files", {}).get("scene", "scene.json")
+    if not scene_path.is_file():
+        raise DataError(f"{view.dir}: no scene.json, needed for the floor shadow")
+    if not binary.is_file():
+        raise DataError(f"prot2prot CLI not found at {binary} (cargo build --release, or pass --bin)")
+    with tempfile.TemporaryDirectory(prefix="p2p-floor-") as tmp:
+        src, out = Path(tmp) / "render.png", Path(tmp) / "floor.png"
+        Image.fromarray(render).save(src)
+        p = subprocess.run([str(binary), "floor", str(scene_path), "--render", str(src), "--out", str(out)],
+                           capture_output=True, text=True)
+        if p.returncode != 0:
+            raise DataError(f"{view.dir}: adding the floor shadow failed (rc {p.returncode}): {p.stderr.strip()[-400:]}")
+        return _load_rgb(out)
+
+
 def _cache_key(views: list[View], parts: list[str]) -> str:
     h = hashlib.sha256(CACHE_VERSION.encode())
     for p in parts:

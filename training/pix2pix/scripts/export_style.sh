@@ -36,12 +36,20 @@ run_dir="$RUNS/$(run_name "$style")-512"  # as train_style.sh names it
 "$py" "$top/export.py" --checkpoint "$run_dir" --manifest "$MODELS/manifest.json" --id "$template" \
     --sizes 512,1024 --fp16-weights --scale-step 256 --scale-min-ssim "$SCALE_MIN_SSIM"
 timing="512,1024"  # timed once, with the file's first evaluation
-for st in $styles; do
-    id="${template/\{style\}/$st}"
+ids=()
+for st in $styles; do ids+=("${template/\{style\}/$st}"); done
+# chalk_shadow is served as the chalk generator plus the computed floor (floor_entry.py):
+# its entry follows every export of a chalk generator and is measured with it.
+if [[ " $styles " == *" chalk "* ]]; then
+    "$py" "$top/floor_entry.py" --manifest "$MODELS/manifest.json" --from "${template/\{style\}/chalk}"
+    ids+=("chalk_shadow-512")
+fi
+for id in "${ids[@]}"; do
+    st="${id%-*}"  # <style>-512
     for size in 512 1024 256 2048; do
         source=$(( size < 512 ? 512 : size ))
-        if ! compgen -G "$DATA/test/$source/views/*/meta.json" >/dev/null; then
-            echo "== $id $size²: no test views at $DATA/test/$source, not evaluated"
+        if ! compgen -G "$DATA/test/$source/views/*/$st.png" >/dev/null; then
+            echo "== $id $size²: no $st test views at $DATA/test/$source, not evaluated"
             continue
         fi
         # Scaled sizes are served from a listed size's render, resized (models::Scaling): measured the same way.

@@ -9,10 +9,8 @@
 #   256²: 12000 steps; train views 0-784 to step 9000 and 0-792 to step 9150 on
 #         one thread, then 0-797 on two threads;
 #   512²: 3000 steps from those weights, + PatchGAN λ 0.1, views 0-799, two threads.
-# chalk_shadow-512: round 2, its own generator, L1 only (the shared generator's
-#   chalk_shadow output drew a phantom shadow in the background, so it did not ship):
-#   round 1: 256² 4000 steps, then 512² 1200 steps, on the first 182 train views;
-#   round 2: 512² 1500 steps more on the first 600 train views at lr 1e-4.
+# chalk_shadow-512: chalk-512's graph plus the computed floor shadow (src/floor.rs):
+#   export_style.sh writes that entry with round 4's export (floor_entry.py).
 # Each export writes its own manifest entries (round 4: two graphs on all-512.weights).
 # Resumable like train_style.sh (rerun after an interruption). Runs go under
 # $ROOT (default ~/.cache/prot2prot/repro); models/ is overwritten only by the
@@ -31,10 +29,3 @@ RUNS="$ROOT/runs-r4" STAGES=256 THREADS=2 "$here/train_style.sh" "${r4[@]}" --vi
 RUNS="$ROOT/runs-r4" STAGES=512 THREADS=2 "$here/train_style.sh" "${r4[@]}" --views 0-799
 RUNS="$ROOT/runs-r4" "$here/export_style.sh" simple_surf,chalk
 
-export JITTER=1.1171875  # round 2 was trained with pix2pix's jitter (286/256); round 4 without
-export LAMBDA_SSIM=0 LAMBDA_GAN_512=0  # round 2 was trained on L1 alone
-RUNS="$ROOT/runs" STEPS_256=4000 STEPS_512=1200 THREADS=1 \
-    "$here/train_style.sh" chalk_shadow --max-views 182 --val-every 500 --ckpt-every 250
-RUNS="$ROOT/runs-v2" INIT_RUNS="$ROOT/runs" STAGES=512 STEPS_512=1500 THREADS=2 \
-    "$here/train_style.sh" chalk_shadow --lr 1e-4 --max-views 600 --val-every 300 --ckpt-every 150
-RUNS="$ROOT/runs-v2" "$here/export_style.sh" chalk_shadow
