@@ -101,6 +101,56 @@ fn renders_have_a_white_background_and_a_darker_molecule() {
     }
 }
 
+/// chalk_shadow is served as chalk with the computed floor shadow: the same
+/// pixels wherever atoms cover them and above the horizon, a shadow (10+
+/// grey levels darker) on the floor below the molecule.
+#[test]
+fn chalk_shadow_is_chalk_on_the_shadowed_floor() {
+    let models = shipped();
+    let s = Structure::from_path(
+        &common::structure("examples/5iy4.pdb"),
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    let render = |style| {
+        let req = RenderRequest {
+            style,
+            size: 256,
+            viewport: Viewport::parse(r#"{"dist": 150}"#).unwrap(),
+            frame: 0,
+            colorize: None,
+            selections: Default::default(),
+            background: Default::default(),
+        };
+        pipeline::render(&s, &models, &req).unwrap()
+    };
+    let (chalk, shadow) = (render("chalk"), render("chalk_shadow"));
+    assert!(models.find("chalk_shadow", 256).unwrap().entry.floor_shadow);
+    let coverage = shadow
+        .sketched
+        .sketch
+        .coverage
+        .as_ref()
+        .expect("drawn for the floor");
+    let mut shadowed = 0;
+    for (x, y, px) in shadow.image.enumerate_pixels() {
+        let same = px == chalk.image.get_pixel(x, y);
+        let a = coverage.get_pixel(x, y).0[0];
+        if a == 255 || y < 128 {
+            assert!(
+                same,
+                "({x},{y}) differs from chalk where the floor is hidden or absent"
+            );
+        } else if a == 0 && px.0[0] + 10 < chalk.image.get_pixel(x, y).0[0] {
+            // (Elsewhere the render's faint halo may lighten towards the
+            // over-exposed lit floor, as the teacher's blends with it.)
+            shadowed += 1;
+        }
+    }
+    assert!(shadowed > 500, "only {shadowed} pixels of floor shadow");
+}
+
 /// Every model or golden file in `models/` is named by a manifest entry: files a new
 /// round replaced (e.g. per-style files after a shared generator) must not ride along
 /// in git history, the container image and `verify`'s view of what ships.

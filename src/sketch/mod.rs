@@ -6,7 +6,7 @@
 //!
 //! Six modes, versioned so a model is never fed a sketch it was not
 //! trained on:
-//! - `Precise` (chalk_shadow's model): sub-pixel centres and radii, the
+//! - `Precise` (the dataset's sketches; round 2's models): sub-pixel centres and radii, the
 //!   gradient's depth offsets in Å (vdw·√(1−f²)) and the outline drawn just
 //!   inside the disc, so the drawing matches the 3D scene (its footprint is
 //!   exactly the projected atoms) and does not change with image size.
