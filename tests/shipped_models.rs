@@ -23,6 +23,16 @@ fn shipped() -> Registry {
     r
 }
 
+/// 5IY4 (PCNA), the README's example.
+fn pcna() -> Structure {
+    Structure::from_path(
+        &common::structure("examples/5iy4.pdb"),
+        &Filters::default(),
+        &LoadLimits::default(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn every_style_is_served_at_every_size() {
     let models = shipped();
@@ -40,12 +50,7 @@ fn every_style_is_served_at_every_size() {
 #[test]
 fn renders_have_a_white_background_and_a_darker_molecule() {
     let models = shipped();
-    let s = Structure::from_path(
-        &common::structure("examples/5iy4.pdb"),
-        &Filters::default(),
-        &LoadLimits::default(),
-    )
-    .unwrap();
+    let s = pcna();
     // Fitted, then pulled back so the corners are background.
     let vp = Viewport::parse(r#"{"fit": true}"#).unwrap();
     for style in STYLES {
@@ -107,12 +112,7 @@ fn renders_have_a_white_background_and_a_darker_molecule() {
 #[test]
 fn chalk_shadow_is_chalk_on_the_shadowed_floor() {
     let models = shipped();
-    let s = Structure::from_path(
-        &common::structure("examples/5iy4.pdb"),
-        &Filters::default(),
-        &LoadLimits::default(),
-    )
-    .unwrap();
+    let s = pcna();
     let render = |style| {
         let req = RenderRequest {
             style,
