@@ -57,20 +57,24 @@ test-model: build
 	$(VPY) tests/reference/build_test_model.py --out $(TEST_MODEL) --golden-input $(TEST_MODEL)/golden-source.png \
 		--multi-out $(TEST_MODEL)-multi --split-out $(TEST_MODEL)-split
 
-# The paired training set (sketch + three teacher renders per view, 512²)
-# under ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
+# The paired training set (sketch + teacher renders per view, 512²) under
+# ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
 # run it in the background (training/README.md). A failed test view (logged)
 # does not stop the train split; rerunning retries failed views.
 # View ids are a prefix-stable sequence: the first 600 train and 100 test views
 # are the ones the shipped models were trained and measured on; later views are
 # drawn over the grown corpus (`make corpus`), weighted toward close-ups and
 # nucleic acids. TRAIN_VIEWS=600 TEST_VIEWS=100 rebuilds just the old set.
+# The train split renders the styles a generator learns (TRAIN_STYLES):
+# chalk_shadow's floor is computed (src/floor.rs), so only the test split,
+# which measures it, renders chalk_shadow (38 % of a view's Cycles time).
 TRAIN_VIEWS ?= 2000
+TRAIN_STYLES ?= simple_surf,chalk
 TEST_VIEWS ?= 200
 dataset: build training/.venv/.installed corpus
 	-training/.venv/bin/python training/dataset/make_dataset.py --split test --views $(TEST_VIEWS) --nice 15
 	-training/.venv/bin/python training/dataset/make_dataset.py --split nucleic --views 4 --nice 15
-	training/.venv/bin/python training/dataset/make_dataset.py --split train --views $(TRAIN_VIEWS) --nice 15
+	training/.venv/bin/python training/dataset/make_dataset.py --split train --views $(TRAIN_VIEWS) --styles $(TRAIN_STYLES) --nice 15
 
 # The structure corpus from pinned registry packages (training/dataset/corpus.py):
 # ~/.cache/prot2prot/corpus; it says when the result differs from the committed manifest.
