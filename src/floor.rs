@@ -76,6 +76,10 @@ const SKY_HIDDEN_LOST: f32 = 0.7;
 /// the same against the teacher (SSIM 0.9968 on the 200 test views) at 1.6×
 /// the time.
 const MAP_CELLS: f32 = 1024.0;
+/// The finest grid the floor is computed on (pixels across); larger images
+/// resample it. Measured at 1024² against the full grid: see README.md
+/// "chalk_shadow's floor".
+const MAX_GRID: usize = 512;
 const MIN_CELL: f32 = 1.0;
 
 /// One sun direction of the shadow sampling and the radiance it carries.
@@ -123,9 +127,33 @@ pub fn floor(scene: &Scene) -> Option<Floor> {
     if floor_y <= 0.0 {
         return None;
     }
+    // Shadows are soft: above MAX_GRID pixels the floor is computed on a
+    // coarser grid of the same camera and resampled (bilinear).
     let size = scene.projection.size as usize;
-    let focal = scene.projection.focal_px;
-    let c = scene.projection.principal_point();
+    let step = size.div_ceil(MAX_GRID);
+    let n = size.div_ceil(step);
+    let grid = radiance(
+        atoms,
+        floor_y,
+        n,
+        scene.projection.focal_px / step as f32,
+        scene.projection.principal_point() / step as f32,
+    );
+    let radiance = if step == 1 {
+        grid
+    } else {
+        resample(&grid, n, size, step)
+    };
+    Some(Floor {
+        size: size as u32,
+        radiance,
+    })
+}
+
+/// The floor's radiance over the white level on an n² pixel grid of a
+/// camera with focal length `focal` and principal point (c, c), pixels.
+fn radiance(atoms: &[SceneAtom], floor_y: f32, size: usize, focal: f32, c: f32) -> Vec<f32> {
+    let rig = &*RIG;
     // The floor fills the rows whose rays go down (below the horizon, the
     // image centre); its pixels are contiguous from the first such row.
     // Along row j the floor point moves linearly, by `depth[j] / focal` in
@@ -202,10 +230,30 @@ pub fn floor(scene: &Scene) -> Option<Floor> {
     for (r, l) in radiance[first_row * size..].iter_mut().zip(&lost) {
         *r = (lit - l) / rig.white_level;
     }
-    Some(Floor {
-        size: size as u32,
-        radiance,
-    })
+    radiance
+}
+
+/// A `size`² image from an n² grid whose pixel k spans image pixels
+/// [k·step, (k + 1)·step), bilinear between grid pixel centres.
+fn resample(grid: &[f32], n: usize, size: usize, step: usize) -> Vec<f32> {
+    // Where image pixel i's centre falls on the grid: lower index and weight.
+    let at: Vec<(usize, usize, f32)> = (0..size)
+        .map(|i| {
+            let u = ((i as f32 + 0.5) / step as f32 - 0.5).clamp(0.0, (n - 1) as f32);
+            let k = (u as usize).min(n.saturating_sub(2));
+            (k, (k + 1).min(n - 1), u - k as f32)
+        })
+        .collect();
+    let mut out = Vec::with_capacity(size * size);
+    for &(j0, j1, wy) in &at {
+        let (r0, r1) = (&grid[j0 * n..][..n], &grid[j1 * n..][..n]);
+        out.extend(at.iter().map(|&(i0, i1, wx)| {
+            let top = r0[i0] + (r0[i1] - r0[i0]) * wx;
+            let bottom = r1[i0] + (r1[i1] - r1[i0]) * wx;
+            top + (bottom - top) * wy
+        }));
+    }
+    out
 }
 
 /// Adds `scene`'s floor, if it has one, to its render over white
@@ -532,6 +580,34 @@ mod tests {
         assert!(
             blocked > 20,
             "only {blocked} blocked points: the test tests nothing"
+        );
+    }
+
+    #[test]
+    fn a_coarse_grid_resamples_bilinearly_between_pixel_centres() {
+        // Grid pixels 0 and 1 each span two image pixels; centres at 1 and 3.
+        let grid = [0.0, 1.0, 0.0, 1.0];
+        let row = [0.0, 0.25, 0.75, 1.0];
+        let img = resample(&grid, 2, 4, 2);
+        for y in 0..4 {
+            assert_eq!(img[y * 4..][..4], row);
+        }
+        // Large images are computed on the coarse grid: the same shadow.
+        let spheres: Vec<(Vec3, f32)> = (0..60)
+            .map(|k| {
+                (
+                    Vec3::new((k % 6) as f32 * 2.0 - 5.0, (k / 6) as f32 - 5.0, 80.0),
+                    1.7,
+                )
+            })
+            .collect();
+        let (small, large) = (scene(512, &spheres), scene(1024, &spheres));
+        let (a, b) = (floor(&small).unwrap(), floor(&large).unwrap());
+        let dark = |f: &Floor| f.radiance.iter().filter(|&&r| r < 0.99).count();
+        let (na, nb) = (dark(&a) as f32, dark(&b) as f32);
+        assert!(
+            na > 100.0 && (nb / na - 4.0).abs() < 0.2,
+            "shadow of {na} px at 512², {nb} at 1024²"
         );
     }
 
