@@ -60,7 +60,8 @@ test-model: build
 # The paired training set (sketch + teacher renders per view, 512²) under
 # ~/.cache/prot2prot/dataset: resumable, deterministic; hours of CPU,
 # run it in the background (training/README.md). A failed test view (logged)
-# does not stop the train split; rerunning retries failed views.
+# does not stop the train split; rerunning retries failed views, and a rerun
+# while a run goes on leaves it the views it holds.
 # View ids are a prefix-stable sequence: the first 600 train and 100 test views
 # are the ones the shipped models were trained and measured on; later views are
 # drawn over the grown corpus (`make corpus`), weighted toward close-ups and
