@@ -15,8 +15,8 @@ with the view's own seed.
     training/.venv/bin/python training/dataset/make_dataset.py --split test --views 100
 
 Runs over overlapping ids at once (a rerun while a background run goes on) share
-the views: each claims the view it renders (a `claim` file in its folder) and a
-dead run's claim is taken over, so no view is rendered twice.
+the views: each locks a `claim` file in the folder of the view it renders and
+skips views that another run holds, so no view is rendered twice.
 
 Layout under --data-dir (default ~/.cache/prot2prot/dataset):
     <split>/<size>/views/000123/{sketch,simple,<style>}.png, scene.json, meta.json
@@ -28,6 +28,7 @@ Layout under --data-dir (default ~/.cache/prot2prot/dataset):
 from __future__ import annotations
 
 import argparse
+import fcntl
 import gzip
 import hashlib
 import json
@@ -372,57 +373,37 @@ def write_meta(view_dir: Path, meta: dict) -> None:
     tmp.replace(view_dir / "meta.json")
 
 
-CLAIM = "claim"  # in a view's folder while a run renders it: "<pid> <boot id>"
+CLAIM = "claim"  # in a view's folder, locked (flock) while a run renders the view; holds its pid
 
 
-def _boot_id() -> str:
-    try:
-        return Path("/proc/sys/kernel/random/boot_id").read_text().strip()
-    except OSError:
-        return "unknown"
-
-
-def _claim_is_live(text: str) -> bool:
-    """A claim holds while its run goes on: same boot, and the pid this process or still a
-    make_dataset process (a pid can be reused by another program)."""
-    try:
-        pid, boot = text.split()
-        if boot != _boot_id():
-            return False
-        return int(pid) == os.getpid() or b"make_dataset" in Path(f"/proc/{int(pid)}/cmdline").read_bytes()
-    except (OSError, ValueError):
-        return False
-
-
-def claim_view(view_dir: Path) -> bool:
-    """Takes view_dir for this run, or returns False when another live run holds it, so that
-    runs over the same ids share the work instead of rendering a view twice. The claim file
-    appears complete or not at all (a hard link of a written file); a dead run's claim is
-    taken over."""
+def claim_view(view_dir: Path) -> int | None:
+    """Takes view_dir for this run: the open, locked claim file, or None when another run holds
+    it, so that runs over the same ids share the work instead of rendering a view twice. The
+    kernel drops the lock when its run exits, however it exits, so a killed run's view is free
+    again at once (its claim file stays, unlocked)."""
     view_dir.mkdir(parents=True, exist_ok=True)
-    path, mine = view_dir / CLAIM, f"{os.getpid()} {_boot_id()}"
-    tmp = view_dir / f"{CLAIM}.{os.getpid()}"
-    tmp.write_text(mine)
-    try:
-        for _ in range(2):
-            try:
-                os.link(tmp, path)
-                return True
-            except FileExistsError:
-                try:
-                    held = path.read_text()
-                except FileNotFoundError:
-                    continue  # released meanwhile
-                if _claim_is_live(held):
-                    return False
-                path.unlink(missing_ok=True)  # stale: its run died
-        return False
-    finally:
-        tmp.unlink(missing_ok=True)
+    path = view_dir / CLAIM
+    while True:
+        fd = os.open(path, os.O_CREAT | os.O_RDWR, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            return None
+        try:
+            if os.stat(path).st_ino == os.fstat(fd).st_ino:
+                os.ftruncate(fd, 0)
+                os.write(fd, f"{os.getpid()}\n".encode())
+                return fd
+        except FileNotFoundError:
+            pass
+        os.close(fd)  # its holder released (removed) it while this run waited: try again
 
 
-def release_view(view_dir: Path) -> None:
+def release_view(view_dir: Path, fd: int) -> None:
+    # Removed before unlocking: a run that opened the old file sees it is gone and retries.
     (view_dir / CLAIM).unlink(missing_ok=True)
+    os.close(fd)
 
 
 def view_rng(seed: int, split: str, k: int) -> random.Random:
@@ -496,13 +477,14 @@ def main(argv=None):
         if (view_dir / "meta.json").is_file() and not missing_styles(view_dir, args.styles):
             done += 1
             continue
-        if not claim_view(view_dir):
+        claim = claim_view(view_dir)
+        if claim is None:
             elsewhere += 1
             continue
         try:
             outcome = build_view(k, view_dir, args, pool, structures, v2_first)
         finally:
-            release_view(view_dir)
+            release_view(view_dir, claim)
         done += outcome in ("done", "backfilled", "skipped")
         failed += outcome == "failed"
         skipped += outcome == "skipped"

@@ -1,5 +1,5 @@
-"""Runs over the same view ids at once share them (make_dataset.claim_view): a view that a
-live run holds is left to it, a dead run's claim is taken over.
+"""Runs over the same view ids at once share them (make_dataset.claim_view): a view that
+another run holds is left to it, and a killed run's view is free again.
 
 Run: training/.venv/bin/python -m pytest training/tests/test_dataset_workers.py -v
 Needs the release sketch CLI (cargo build --release; or PROT2PROT_BIN=...).
@@ -8,8 +8,10 @@ Needs the release sketch CLI (cargo build --release; or PROT2PROT_BIN=...).
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -17,36 +19,39 @@ import make_dataset as M  # training/dataset, on the path by training/pytest.ini
 
 
 @pytest.fixture
-def other_worker():
-    """A live process that looks like a make_dataset worker (its command line names it)."""
-    p = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)", "make_dataset.py"])
-    yield p.pid
+def other_run(tmp_path):
+    """Another process that holds view 000000's claim (as a run rendering it does) until killed."""
+    view = tmp_path / "train/128/views/000000"
+    view.mkdir(parents=True)
+    code = ("import fcntl, os, sys, time; fd = os.open(sys.argv[1], os.O_CREAT | os.O_RDWR); "
+            "fcntl.flock(fd, fcntl.LOCK_EX); print('held', flush=True); time.sleep(120)")
+    p = subprocess.Popen([sys.executable, "-c", code, str(view / M.CLAIM)], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "held"
+    yield p
     p.kill()
     p.wait()
 
 
-def test_claims_exclude_live_workers_and_not_dead_ones(tmp_path, other_worker):
-    view = tmp_path / "000000"
-    assert M.claim_view(view)
-    assert not M.claim_view(view)  # held by this process
-    M.release_view(view)
-    assert M.claim_view(view)
-    M.release_view(view)
+def test_a_claim_excludes_others_until_released_or_its_run_dies(tmp_path, other_run):
+    view = tmp_path / "train/128/views/000000"
+    assert M.claim_view(view) is None  # held by the other run
+    other_run.kill()
+    other_run.wait()
+    assert (view / M.CLAIM).exists()  # a killed run leaves its claim file, unlocked
+    fd = M.claim_view(view)
+    assert fd is not None and (view / M.CLAIM).read_text() == f"{os.getpid()}\n"
+    held = subprocess.run([sys.executable, "-c", "import make_dataset as M, sys; print(M.claim_view(__import__('pathlib').Path(sys.argv[1])))",
+                           str(view)], capture_output=True, text=True, cwd=Path(M.__file__).parent)
+    assert held.stdout.strip() == "None", held.stderr
+    M.release_view(view, fd)
+    assert not (view / M.CLAIM).exists()
+    again = M.claim_view(view)
+    assert again is not None
+    M.release_view(view, again)
 
-    (view / M.CLAIM).write_text(f"{other_worker} {M._boot_id()}")
-    assert not M.claim_view(view)
-    (view / M.CLAIM).write_text(f"{other_worker} another-boot")  # a claim from before a restart
-    assert M.claim_view(view)
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    (view / M.CLAIM).write_text(f"{dead.stdout.strip()} {M._boot_id()}")
-    assert M.claim_view(view)
-    assert sorted(p.name for p in view.iterdir()) == [M.CLAIM]  # no temporary file left
 
-
-def test_a_run_leaves_views_held_elsewhere_and_renders_the_rest(tmp_path, sketch_bin, structures, other_worker):
+def test_a_run_leaves_views_held_elsewhere_and_renders_the_rest(tmp_path, sketch_bin, structures, other_run):
     views = tmp_path / "train/128/views"
-    (views / "000000").mkdir(parents=True)
-    (views / "000000" / M.CLAIM).write_text(f"{other_worker} {M._boot_id()}")
     rc = M.main(["--split", "train", "--views", "2", "--size", "128", "--samples", "1", "--nice", "0",
                  "--styles", "simple_surf", "--data-dir", str(tmp_path), "--bin", str(sketch_bin),
                  "--structures", str(structures)])
@@ -70,4 +75,4 @@ def test_runs_at_once_render_each_view_once(tmp_path, sketch_bin, structures):
     assert rendered == [0, 1, 2, 3]
     assert log.count("start: views 0..3") == 2
     assert len((tmp_path / "train/128/metadata.jsonl").read_text().splitlines()) == 4
-    assert not list((tmp_path / "train/128/views").glob(f"*/{M.CLAIM}*"))
+    assert not list((tmp_path / "train/128/views").glob(f"*/{M.CLAIM}"))
