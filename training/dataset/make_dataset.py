@@ -352,12 +352,15 @@ def render_styles(k: int, styles: list[str], render_seed: int, args, view_dir: P
     return renders
 
 
+def missing_styles(meta: dict, styles: list[str]) -> list[str]:
+    """The styles asked for that a finished view lacks (none for a skipped view)."""
+    return [] if "skipped" in meta else [s for s in styles if s not in meta.get("renders", {})]
+
+
 def backfill_styles(k: int, meta: dict, args, view_dir: Path) -> dict | None:
     """A finished view without some of the styles asked for (it was built with a --styles
     subset): renders those and returns the merged meta, or None when none is missing."""
-    if "skipped" in meta:
-        return None
-    missing = [s for s in args.styles if s not in meta.get("renders", {})]
+    missing = missing_styles(meta, args.styles)
     if not missing:
         return None
     timings = dict(meta.get("timings", {}))
@@ -474,7 +477,8 @@ def main(argv=None):
     ids = range(args.first, args.first + args.views)
     for k in tqdm(ids, desc=f"{args.split}/{args.size}", unit="view", dynamic_ncols=True):
         view_dir = out_dir / "views" / f"{k:06d}"
-        if (view_dir / "meta.json").is_file() and not missing_styles(view_dir, args.styles):
+        meta_path = view_dir / "meta.json"
+        if meta_path.is_file() and not missing_styles(json.loads(meta_path.read_text()), args.styles):
             done += 1
             continue
         claim = claim_view(view_dir)
@@ -495,11 +499,6 @@ def main(argv=None):
     print(f"{done} views finished ({skipped} skipped, {backfilled} given missing styles), {failed} failed, "
           f"{elsewhere} left to other runs; {out_dir}/metadata.jsonl has {n} views")
     return 1 if failed else 0
-
-
-def missing_styles(view_dir: Path, styles: list[str]) -> list[str]:
-    meta = json.loads((view_dir / "meta.json").read_text())
-    return [] if "skipped" in meta else [s for s in styles if s not in meta.get("renders", {})]
 
 
 def build_view(k: int, view_dir: Path, args, pool: list[dict], structures: list[str], v2_first: float) -> str:
