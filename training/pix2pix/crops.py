@@ -39,6 +39,7 @@ def parse_args(argv=None):
     p.add_argument("--view", type=view_spec, action="append", required=True, help="ID:X:Y (repeatable)")
     p.add_argument("--out", type=Path, required=True, help="PNG to write")
     p.add_argument("--size", type=int, default=512, help="render size (default 512)")
+    p.add_argument("--source-size", type=int, help="the dataset folder's size (default --size; larger: resized)")
     p.add_argument("--crop", type=int, default=192, help="crop side in pixels (default 192)")
     p.add_argument("--zoom", type=int, default=2, help="nearest-neighbour enlargement (default 2)")
     p.add_argument("--data-dir", type=Path, default=D.DEFAULT_DATA_DIR)
@@ -58,10 +59,11 @@ def entry_for(manifest: Path, style: str, size: int) -> dict:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    source = args.source_size or args.size
     manifests = [Path(m) for m in args.manifests.split(",")]
     entries = [entry_for(m, args.style, args.size) for m in manifests]
     try:
-        views = {v.id: v for v in D.list_views(args.data_dir, args.split, args.size, args.style)}
+        views = {v.id: v for v in D.list_views(args.data_dir, args.split, source, args.style)}
     except D.DataError as e:
         print(f"error: {e}", file=sys.stderr)
         return 3
@@ -70,7 +72,7 @@ def main(argv=None) -> int:
     rows = []
     for vid, x, y in args.view:
         if vid not in views:
-            print(f"error: no {args.split} view {vid} with {args.style} at {args.size}² in {args.data_dir}",
+            print(f"error: no {args.split} view {vid} with {args.style} at {source}² in {args.data_dir}",
                   file=sys.stderr)
             return 3
         if not (0 <= x <= args.size - c and 0 <= y <= args.size - c):
@@ -78,7 +80,7 @@ def main(argv=None) -> int:
             return 2
         tiles = []
         for i, (e, sess) in enumerate(zip(entries, sessions)):
-            sk, tg = D.load_arrays([views[vid]], args.split, args.size, args.size, args.style,
+            sk, tg = D.load_arrays([views[vid]], args.split, source, args.size, args.style,
                                    version=e["sketch_version"])
             if i == 0:
                 tiles.append(np.asarray(tg[0]))

@@ -102,6 +102,12 @@ run evaluate.py --manifest "$S/models/manifest.json" --id chalk-256 "${common[@]
     --write-quality 2>/dev/null
 "$bin" verify --models "$S/models"  # the quality update keeps the entry loadable
 
+echo "== crops (teacher | a per-style model | the shared one)"
+run crops.py --style chalk --manifests "$S/models/manifest.json,$S/models-all/manifest.json" --size 256 \
+    --source-size 512 --crop 64 --view 000000:96:96 --data-dir "$S/data" --out "$S/crops.png"
+"$py" -c "from PIL import Image; import sys; w, h = Image.open(sys.argv[1]).size; assert (w, h) == (384, 128), (w, h)" \
+    "$S/crops.png"
+
 echo "== step timings"
 echo "load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 run bench_steps.py --sizes 256,512 --reps "$TIMING_REPS"
