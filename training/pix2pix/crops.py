@@ -40,8 +40,8 @@ def parse_args(argv=None):
     p.add_argument("--out", type=Path, required=True, help="PNG to write")
     p.add_argument("--size", type=int, default=512, help="render size (default 512)")
     p.add_argument("--source-size", type=int, help="the dataset folder's size (default --size; larger: resized)")
-    p.add_argument("--crop", type=int, default=192, help="crop side in pixels (default 192)")
-    p.add_argument("--zoom", type=int, default=2, help="nearest-neighbour enlargement (default 2)")
+    p.add_argument("--crop", type=positive, default=192, help="crop side in pixels (default 192)")
+    p.add_argument("--zoom", type=positive, default=2, help="nearest-neighbour enlargement (default 2)")
     p.add_argument("--data-dir", type=Path, default=D.DEFAULT_DATA_DIR)
     p.add_argument("--bin", type=Path, default=D.DEFAULT_BIN, help="the CLI, for chalk_shadow's floor")
     p.add_argument("--split", default="test")
@@ -50,11 +50,37 @@ def parse_args(argv=None):
 
 def entry_for(manifest: Path, style: str, size: int) -> dict:
     """The manifest's entry that serves STYLE at SIZE (a listed size), as models::select picks it."""
-    models = json.loads(manifest.read_text()).get("models", [])
+    try:
+        models = json.loads(manifest.read_text()).get("models", [])
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"error: {manifest}: {e}") from None
     for e in models:
         if e.get("style") == style and size in e.get("sizes", []):
+            if not (manifest.parent / e["file"]).is_file():
+                raise SystemExit(f"error: {manifest}: entry {e['id']!r} names {e['file']}, which is missing")
             return e
     raise SystemExit(f"error: {manifest} has no {style} model listing size {size}")
+
+
+def positive(text: str) -> int:
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text}")
+    return v
+
+
+def row(view, entries, sessions, args, source) -> list[np.ndarray]:
+    """The teacher's image of VIEW, then each entry's render of it (at --size)."""
+    tiles = []
+    for i, (e, sess) in enumerate(zip(entries, sessions)):
+        sk, tg = D.load_arrays([view], args.split, source, args.size, args.style, version=e["sketch_version"])
+        if i == 0:
+            tiles.append(np.asarray(tg[0]))
+        out = D.to_image_np(sess.run([e.get("output", "render")], {"sketch": D.to_tensor_np(np.asarray(sk[0]))})[0])
+        if e.get("floor_shadow"):  # as the service serves the entry
+            out = D.add_floor_shadow(view, out, args.bin)
+        tiles.append(out)
+    return tiles
 
 
 def main(argv=None) -> int:
@@ -78,17 +104,11 @@ def main(argv=None) -> int:
         if not (0 <= x <= args.size - c and 0 <= y <= args.size - c):
             print(f"error: view {vid}: a {c}px crop at ({x}, {y}) leaves the {args.size}² image", file=sys.stderr)
             return 2
-        tiles = []
-        for i, (e, sess) in enumerate(zip(entries, sessions)):
-            sk, tg = D.load_arrays([views[vid]], args.split, source, args.size, args.style,
-                                   version=e["sketch_version"])
-            if i == 0:
-                tiles.append(np.asarray(tg[0]))
-            out = sess.run([e.get("output", "render")], {"sketch": D.to_tensor_np(np.asarray(sk[0]))})[0]
-            out = D.to_image_np(out)
-            if e.get("floor_shadow"):  # as the service serves the entry
-                out = D.add_floor_shadow(views[vid], out, args.bin)
-            tiles.append(out)
+        try:
+            tiles = row(views[vid], entries, sessions, args, source)
+        except D.DataError as e:
+            print(f"error: view {vid}: {e}", file=sys.stderr)
+            return 3
         rows.append(np.concatenate([t[y:y + c, x:x + c] for t in tiles], axis=1))
     img = Image.fromarray(np.concatenate(rows, axis=0))
     img = img.resize((img.width * args.zoom, img.height * args.zoom), Image.NEAREST)
