@@ -23,16 +23,21 @@ pub enum SketchMode {
     /// `Surface2` with a line where two spheres intersect (the crease the
     /// teacher shades between bonded atoms).
     Surface3,
+    /// `Surface` with a 4×4 ordered dither on the full sketch's blue before
+    /// rounding: the linear scale's terraces become a fine pattern whose
+    /// local mean is the depth, without `Surface2`'s stretched front levels.
+    Surface4,
     Compat,
 }
 
 impl SketchMode {
-    pub const ALL: [SketchMode; 6] = [
+    pub const ALL: [SketchMode; 7] = [
         SketchMode::Precise,
         SketchMode::Near,
         SketchMode::Surface,
         SketchMode::Surface2,
         SketchMode::Surface3,
+        SketchMode::Surface4,
         SketchMode::Compat,
     ];
 
@@ -44,6 +49,7 @@ impl SketchMode {
             SketchMode::Surface => "p2p-surface-1",
             SketchMode::Surface2 => "p2p-surface-2",
             SketchMode::Surface3 => "p2p-surface-3",
+            SketchMode::Surface4 => "p2p-surface-4",
             SketchMode::Compat => "p2p-compat-1",
         }
     }
@@ -52,7 +58,10 @@ impl SketchMode {
     pub fn is_surface(self) -> bool {
         matches!(
             self,
-            SketchMode::Surface | SketchMode::Surface2 | SketchMode::Surface3
+            SketchMode::Surface
+                | SketchMode::Surface2
+                | SketchMode::Surface3
+                | SketchMode::Surface4
         )
     }
 
@@ -110,12 +119,17 @@ pub const NEAR_MIN_SPAN: f32 = 40.0;
 /// depth the linear scale gives a close-up's front sphere (1.7 Å deep) about
 /// 9 levels, terraces 10–20 px wide that the generator draws as rings; the
 /// square root gives it ~47, and an atom half-way back ~6 (a few px wide there).
+/// `Surface4` keeps the linear scale and dithers the per-pixel level instead.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct DepthScale {
     origin: f32,
     per_angstrom: f32,
     sqrt: bool,
+    dither: bool,
 }
+
+/// The 4×4 Bayer matrix: each threshold once, neighbours far apart.
+const BAYER4: [[u8; 4]; 4] = [[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]];
 
 impl DepthScale {
     /// The scale of a scene whose farthest atom centre is at `d_max` and
@@ -127,16 +141,19 @@ impl DepthScale {
                 origin: 0.0,
                 per_angstrom: MAX_LEVEL / d_max,
                 sqrt: false,
+                dither: false,
             },
             SketchMode::Near
             | SketchMode::Surface
             | SketchMode::Surface2
-            | SketchMode::Surface3 => {
+            | SketchMode::Surface3
+            | SketchMode::Surface4 => {
                 let origin = d_near().clamp(0.0, d_max);
                 DepthScale {
                     origin,
                     per_angstrom: MAX_LEVEL / (d_max - origin).max(NEAR_MIN_SPAN),
                     sqrt: matches!(mode, SketchMode::Surface2 | SketchMode::Surface3),
+                    dither: mode == SketchMode::Surface4,
                 }
             }
         }
@@ -147,7 +164,22 @@ impl DepthScale {
     pub(super) fn linear(self) -> DepthScale {
         DepthScale {
             sqrt: false,
+            dither: false,
             ..self
+        }
+    }
+
+    /// The per-pixel level of a surface at `depth` seen in column `x`, row
+    /// `y`: `level`, plus `Surface4`'s dither offset in (−0.5, 0.5), so that
+    /// rounding a 4×4 tile of one depth gives it on average.
+    #[inline(always)]
+    pub(super) fn level_at(self, depth: f32, x: i32, y: i32) -> f32 {
+        let level = self.level(depth);
+        if self.dither {
+            let t = BAYER4[(y & 3) as usize][(x & 3) as usize];
+            level + (f32::from(t) + 0.5) / 16.0 - 0.5
+        } else {
+            level
         }
     }
 
@@ -193,6 +225,35 @@ mod tests {
         assert_eq!(SketchMode::from_version("nope"), None);
         for m in SketchMode::ALL {
             assert_eq!(SketchMode::from_version(m.version()), Some(m));
+        }
+    }
+
+    /// `Surface4`'s dither: a 4×4 tile of one depth rounds to the two
+    /// neighbouring levels, in the proportion that averages to the depth's
+    /// level; the other modes' per-pixel level is `level` itself.
+    #[test]
+    fn surface4_dither_averages_to_the_level() {
+        let dithered = DepthScale::new(SketchMode::Surface4, 100.0, || 20.0);
+        let plain = DepthScale::new(SketchMode::Surface, 100.0, || 20.0);
+        assert!(!dithered.linear().dither);
+        for depth in [21.0f32, 33.3, 47.77, 60.5] {
+            let level = plain.level(depth);
+            assert_eq!(dithered.level(depth), level);
+            let mut sum = 0.0;
+            for (y, x) in (0..4).flat_map(|y| (0..4).map(move |x| (y, x))) {
+                assert_eq!(plain.level_at(depth, x + 8, y + 4), level);
+                let byte = f32::from(round_byte(dithered.level_at(depth, x + 8, y + 4)));
+                assert!(
+                    byte == level.floor() || byte == level.floor() + 1.0,
+                    "{depth}: {byte}"
+                );
+                sum += byte;
+            }
+            assert!(
+                (sum / 16.0 - level).abs() <= 1.0 / 32.0,
+                "{depth}: {}",
+                sum / 16.0
+            );
         }
     }
 

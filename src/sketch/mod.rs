@@ -27,6 +27,11 @@
 //!   two spheres intersect (`surface::draw_creases`), the crease the
 //!   teacher shades between bonded atoms of one element, which the other
 //!   modes show only as a kink in the blue.
+//! - `Surface4` (a candidate encoding): `Surface` with a 4×4 ordered dither
+//!   on the full sketch's blue before rounding, so the linear scale's
+//!   terraces on large close-up spheres become a fine pattern with the
+//!   depth as its local mean (`Surface2`'s square root instead stretches a
+//!   front sphere's levels); the simple variant stays `Near`'s.
 //! - `Compat` (the original's quirks): centres truncated to integers, disc
 //!   radii floored, depth offsets taken in pixels, the outline stroked on
 //!   the disc edge. For original-style models.

@@ -458,7 +458,8 @@ pub(super) fn shade(
     let own = [
         atom.code.0 as f32,
         atom.code.1 as f32,
-        scale.level(z).max(0.0),
+        // Truncation is the pixel's column and row (centres are at +0.5).
+        scale.level_at(z, px as i32, py as i32).max(0.0),
     ];
     let grey = quantize_level(scale.level(atom.depth));
     own.map(|v| to_byte((v + (grey - v) * outline) * alpha))

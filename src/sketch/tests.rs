@@ -264,6 +264,32 @@ fn surface2_blue_is_the_square_root_of_surface_s() {
     }
 }
 
+/// `Surface4` is `Surface` with blue dithered before rounding: the same
+/// footprint and layers, each blue within one level of `Surface`'s, and over
+/// the carbon's face the same mean blue (where `Surface`'s rounding steps
+/// become a pattern).
+#[test]
+fn surface4_dithers_surface_s_blue() {
+    let sk = one_carbon(SketchMode::Surface4);
+    let linear = one_carbon(SketchMode::Surface);
+    assert_same_footprint_and_layers(&sk, &linear);
+    let (mut sum_a, mut sum_b, mut n, mut changed) = (0i64, 0i64, 0i64, 0);
+    for (a, b) in sk.full.pixels().zip(linear.full.pixels()) {
+        assert_eq!(a.0[..2], b.0[..2]);
+        assert!(a.0[2].abs_diff(b.0[2]) <= 1, "{a:?} against {b:?}");
+        if a.0 == [255, 255, a.0[2]] {
+            (sum_a, sum_b, n) = (sum_a + i64::from(a.0[2]), sum_b + i64::from(b.0[2]), n + 1);
+        }
+        changed += usize::from(a != b);
+    }
+    assert!(
+        n > 300 && changed > 50,
+        "{n} face pixels, {changed} changed"
+    );
+    let mean_diff = (sum_a - sum_b) as f64 / n as f64;
+    assert!(mean_diff.abs() < 0.1, "mean blue moved by {mean_diff}");
+}
+
 /// Two overlapping atoms at about the same depth: the painted modes give
 /// the nearer centre its whole disc, `Surface` splits them where their
 /// spheres meet (near the midpoint, x ≈ 512), whatever the input order
