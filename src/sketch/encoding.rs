@@ -128,9 +128,6 @@ pub(super) struct DepthScale {
     dither: bool,
 }
 
-/// The 4×4 Bayer matrix: each threshold once, neighbours far apart.
-const BAYER4: [[u8; 4]; 4] = [[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]];
-
 impl DepthScale {
     /// The scale of a scene whose farthest atom centre is at `d_max` and
     /// nearest atom surface at `d_near` (needed by `Near` and the surface modes only, so given
@@ -169,17 +166,32 @@ impl DepthScale {
         }
     }
 
-    /// The per-pixel level of a surface at `depth` seen in column `x`, row
-    /// `y`: `level`, plus `Surface4`'s dither offset in (−0.5, 0.5), so that
-    /// rounding a 4×4 tile of one depth gives it on average.
+    /// Whether the per-pixel blue gets `dither_offset` (`Surface4`).
     #[inline(always)]
-    pub(super) fn level_at(self, depth: f32, x: i32, y: i32) -> f32 {
-        let level = self.level(depth);
+    pub(super) fn dithers(self) -> bool {
+        self.dither
+    }
+
+    /// `Surface4`'s offset in (−0.5, 0.5) for column `x`, row `y`: the 4×4
+    /// Bayer matrix (0 8 2 10 / 12 4 14 6 / 3 11 1 9 / 15 7 13 5), so that
+    /// rounding a tile of one depth gives that depth's level on average.
+    /// Its entry is the bits of x⊕y and y interleaved and reversed: integer
+    /// operations, which vectorize where a table lookup would not.
+    #[inline(always)]
+    pub(super) fn dither_offset(x: i32, y: i32) -> f32 {
+        let d = x ^ y;
+        let t = ((d & 1) << 3) | ((y & 1) << 2) | (d & 2) | ((y >> 1) & 1);
+        (t as f32 + 0.5) / 16.0 - 0.5
+    }
+
+    /// The offset for pixel `(x, y)` on this scale: `dither_offset`, or 0
+    /// (the hot loop in `surface.rs` picks its loop by `dithers` instead).
+    #[cfg(test)]
+    pub(super) fn offset_at(self, x: i32, y: i32) -> f32 {
         if self.dither {
-            let t = BAYER4[(y & 3) as usize][(x & 3) as usize];
-            level + (f32::from(t) + 0.5) / 16.0 - 0.5
+            DepthScale::dither_offset(x, y)
         } else {
-            level
+            0.0
         }
     }
 
@@ -233,6 +245,16 @@ mod tests {
     /// level; the other modes' per-pixel level is `level` itself.
     #[test]
     fn surface4_dither_averages_to_the_level() {
+        let bayer = [[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]];
+        for (y, row) in bayer.iter().enumerate() {
+            for (x, &t) in row.iter().enumerate() {
+                let want = (t as f32 + 0.5) / 16.0 - 0.5;
+                for (dx, dy) in [(0, 0), (4, 0), (0, 8), (12, 4)] {
+                    let (x, y) = (x as i32 + dx, y as i32 + dy);
+                    assert_eq!(DepthScale::dither_offset(x, y), want, "({x}, {y})");
+                }
+            }
+        }
         let dithered = DepthScale::new(SketchMode::Surface4, 100.0, || 20.0);
         let plain = DepthScale::new(SketchMode::Surface, 100.0, || 20.0);
         assert!(!dithered.linear().dither);
@@ -241,8 +263,8 @@ mod tests {
             assert_eq!(dithered.level(depth), level);
             let mut sum = 0.0;
             for (y, x) in (0..4).flat_map(|y| (0..4).map(move |x| (y, x))) {
-                assert_eq!(plain.level_at(depth, x + 8, y + 4), level);
-                let byte = f32::from(round_byte(dithered.level_at(depth, x + 8, y + 4)));
+                assert_eq!(plain.offset_at(x + 8, y + 4), 0.0);
+                let byte = f32::from(round_byte(level + dithered.offset_at(x + 8, y + 4)));
                 assert!(
                     byte == level.floor() || byte == level.floor() + 1.0,
                     "{depth}: {byte}"

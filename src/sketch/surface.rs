@@ -357,15 +357,32 @@ impl ShadeRun<'_> {
     /// `shade` for each pixel of the run, into its RGB bytes.
     #[inline(always)]
     fn write(&self, depth: &[f32], cover: &[f32], out: &mut [u8]) {
+        // Two loops, so the undithered modes' loop has no dither work in it.
+        if self.scale.dithers() {
+            self.write_with::<true>(depth, cover, out)
+        } else {
+            self.write_with::<false>(depth, cover, out)
+        }
+    }
+
+    #[inline(always)]
+    fn write_with<const DITHER: bool>(&self, depth: &[f32], cover: &[f32], out: &mut [u8]) {
         let atom = self.atom;
         let n = depth.len();
         let (cover, out) = (&cover[..n], &mut out[..3 * n]);
         // As in `Run::apply`: i32 columns convert in vector registers.
         let x0 = self.x0 as i32;
+        let row = self.y as i32; // the row's centre is at +0.5
         for j in 0..n {
-            let px = (x0 + j as i32) as f32 + 0.5;
+            let col = x0 + j as i32;
+            let px = col as f32 + 0.5;
             let z = if self.rim { atom.depth } else { depth[j] };
-            let color = shade(atom, z, (px, self.y), cover[j], self.scale);
+            let offset = if DITHER {
+                DepthScale::dither_offset(col, row)
+            } else {
+                0.0
+            };
+            let color = shade(atom, z, (px, self.y), cover[j], self.scale, offset);
             out[3 * j..3 * j + 3].copy_from_slice(&color);
         }
     }
@@ -444,7 +461,8 @@ impl Run {
 }
 
 /// The colour of the pixel centred at `(px, py)` where `atom` is shown,
-/// its surface at depth `z`, the atoms covering `alpha` of the pixel.
+/// its surface at depth `z`, the atoms covering `alpha` of the pixel;
+/// `offset` is added to its blue level before rounding (`Surface4`'s dither).
 #[inline(always)]
 pub(super) fn shade(
     atom: &ProjectedAtom,
@@ -452,14 +470,14 @@ pub(super) fn shade(
     (px, py): (f32, f32),
     alpha: f32,
     scale: DepthScale,
+    offset: f32,
 ) -> [u8; 3] {
     let (dx, dy) = (px - atom.u, py - atom.v);
     let outline = outline_share(atom.radius_px, dx * dx + dy * dy);
     let own = [
         atom.code.0 as f32,
         atom.code.1 as f32,
-        // Truncation is the pixel's column and row (centres are at +0.5).
-        scale.level_at(z, px as i32, py as i32).max(0.0),
+        (scale.level(z) + offset).max(0.0),
     ];
     let grey = quantize_level(scale.level(atom.depth));
     own.map(|v| to_byte((v + (grey - v) * outline) * alpha))

@@ -467,8 +467,8 @@ fn surface_matches_a_brute_force_depth_test() {
                 }
             }
             let want = match (nearest, most) {
-                (Some(a), _) => surface::shade(a, depth, (cx, cy), cover, scale),
-                (None, Some(a)) => surface::shade(a, a.depth, (cx, cy), cover, scale),
+                (Some(a), _) => surface::shade(a, depth, (cx, cy), cover, scale, 0.0),
+                (None, Some(a)) => surface::shade(a, a.depth, (cx, cy), cover, scale, 0.0),
                 (None, None) => [0, 0, 0],
             };
             assert_eq!(px(&sk.full, x, y), want, "pixel ({x}, {y})");
