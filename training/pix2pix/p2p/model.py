@@ -20,6 +20,29 @@ from .networks import DEFAULT_INNER_MULT, PatchDiscriminator, build_generator, h
 from .sketch_codes import rare_element_mask
 
 
+def d_step(G, Dn, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, amp: dict,
+           fake_b: torch.Tensor | None = None) -> dict[str, float]:
+    """One D update: real pairs -> 1, generated pairs -> 0 (halved, as in pix2pix); fake_b None runs G
+    (no gradient). D's parameters are left without gradients, for G's update."""
+    bce = F.binary_cross_entropy_with_logits
+    if fake_b is None:
+        with torch.no_grad(), torch.autocast(**amp):
+            fake_b = G(real_a)
+    for p in Dn.parameters():
+        p.requires_grad_(True)
+    opt_D.zero_grad(set_to_none=True)
+    with torch.autocast(**amp):
+        pred_fake = Dn(torch.cat([real_a, fake_b], 1)).float()
+        pred_real = Dn(torch.cat([real_a, real_b], 1)).float()
+    loss_d_fake = bce(pred_fake, torch.zeros_like(pred_fake))
+    loss_d_real = bce(pred_real, torch.ones_like(pred_real))
+    (0.5 * (loss_d_fake + loss_d_real)).backward()
+    opt_D.step()
+    for p in Dn.parameters():
+        p.requires_grad_(False)
+    return {"D_real": loss_d_real.item(), "D_fake": loss_d_fake.item()}
+
+
 def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, amp: dict,
                lambda_l1: float, lambda_gan: float = 1.0, lambda_ssim: float = 0.0,
                lambda_grad: float = 0.0, lambda_rare: float = 0.0) -> dict[str, float]:
@@ -34,21 +57,7 @@ def train_step(G, Dn, opt_G, opt_D, real_a: torch.Tensor, real_b: torch.Tensor, 
         fake_b = G(real_a)
     out: dict[str, float] = {}
     if lambda_gan > 0:
-        # Discriminator: real pairs -> 1, generated pairs -> 0 (halved, as in pix2pix).
-        for p in Dn.parameters():
-            p.requires_grad_(True)
-        opt_D.zero_grad(set_to_none=True)
-        with torch.autocast(**amp):
-            pred_fake = Dn(torch.cat([real_a, fake_b.detach()], 1)).float()
-            pred_real = Dn(torch.cat([real_a, real_b], 1)).float()
-        loss_d_fake = bce(pred_fake, torch.zeros_like(pred_fake))
-        loss_d_real = bce(pred_real, torch.ones_like(pred_real))
-        loss_d = 0.5 * (loss_d_fake + loss_d_real)
-        loss_d.backward()
-        opt_D.step()
-        out.update(D_real=loss_d_real.item(), D_fake=loss_d_fake.item())
-        for p in Dn.parameters():
-            p.requires_grad_(False)
+        out.update(d_step(G, Dn, opt_D, real_a, real_b, amp, fake_b.detach()))
     # Generator: fool D (if any), stay close to the teacher in L1.
     opt_G.zero_grad(set_to_none=True)
     if lambda_rare > 0:
@@ -110,7 +119,8 @@ class Pix2Pix:
             self.arch["inner_mult"] = args.inner_mult
         self.G = build_generator(self.arch).to(device)
         # D judges the sketch with every style's render at once.
-        self.D = PatchDiscriminator(in_ch=3 + 3 * len(self.styles), ndf=args.ndf).to(device)
+        self.d_highpass = getattr(args, "d_highpass", 0.0)  # absent in checkpoints made before it existed
+        self.D = PatchDiscriminator(in_ch=3 + 3 * len(self.styles), ndf=args.ndf, highpass=self.d_highpass).to(device)
         init_weights(self.G)
         init_weights(self.D)
         self.opt_G = torch.optim.Adam(self.G.parameters(), lr=args.lr, betas=(args.beta1, 0.999))
@@ -162,10 +172,17 @@ class Pix2Pix:
     def lr(self) -> float:
         return self.opt_G.param_groups[0]["lr"]
 
-    def load_nets(self, ck: dict) -> None:
-        """G and D from a checkpoint (a warm start, or the first half of a resume)."""
+    def load_nets(self, ck: dict, d: bool = True) -> None:
+        """G and D (d False: G only) from a checkpoint (a warm start, or the first half of a resume)."""
         self.G.load_state_dict(ck["G"])
-        self.D.load_state_dict(ck["D"])
+        if d:
+            self.D.load_state_dict(ck["D"])
+
+    def warm_up_d(self, batches) -> list[dict[str, float]]:
+        """D-only updates against the current G (frozen, dropout as in training) at the start LR: a
+        fresh D facing a trained G otherwise gives it no signal for hundreds of steps. Each step's losses."""
+        self.train()
+        return [d_step(self.G, self.D, self.opt_D, a.to(self.device), b.to(self.device), self.amp) for a, b in batches]
 
     def load_optimisers(self, ck: dict) -> None:
         self.opt_G.load_state_dict(ck["opt_G"])

@@ -27,6 +27,7 @@ Discriminator: the 70x70 PatchGAN (n_layers=3) on the concatenated
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 UPSAMPLE_MODES = ("nearest", "bilinear", "convtranspose", "lowres")
@@ -110,10 +111,22 @@ class UnetGenerator(nn.Module):
 
 
 class PatchDiscriminator(nn.Module):
-    """70x70 PatchGAN: each output logit sees a 70x70 receptive field."""
+    """70x70 PatchGAN: each output logit sees a 70x70 receptive field.
 
-    def __init__(self, in_ch: int = 6, ndf: int = 64, n_layers: int = 3):
+    highpass > 0 also feeds it highpass x the Laplacian of every channel after the sketch's 3 (the
+    renders). The teachers' fine detail is a few levels on smooth shading: from pixels alone this D
+    does not learn in 250 steps to tell a 5x5 box blur of the teacher from the teacher, nor a
+    trained generator's output, while with the Laplacian it tells the blur apart within 60
+    (README.md "A discriminator that sees detail").
+    """
+
+    def __init__(self, in_ch: int = 6, ndf: int = 64, n_layers: int = 3, highpass: float = 0.0):
         super().__init__()
+        self.highpass = highpass
+        if highpass > 0:
+            lap = torch.tensor([[0.0, 1.0, 0.0], [1.0, -4.0, 1.0], [0.0, 1.0, 0.0]])
+            self.register_buffer("laplacian", lap.view(1, 1, 3, 3).repeat(in_ch - 3, 1, 1, 1), persistent=False)
+            in_ch += in_ch - 3
         layers: list[nn.Module] = [nn.Conv2d(in_ch, ndf, 4, 2, 1), nn.LeakyReLU(0.2, True)]
         mult = 1
         for n in range(1, n_layers):
@@ -125,6 +138,10 @@ class PatchDiscriminator(nn.Module):
         self.model = nn.Sequential(*layers)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.highpass > 0:
+            renders = F.pad(x[:, 3:].float(), (1, 1, 1, 1), mode="replicate")
+            detail = F.conv2d(renders, self.laplacian, groups=renders.shape[1]) * self.highpass
+            x = torch.cat([x, detail.to(x.dtype)], 1)
         return self.model(x)
 
 

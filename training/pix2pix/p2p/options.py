@@ -14,10 +14,10 @@ from .paths import DEFAULT_RUNS
 
 # Arguments that define the model or its optimisation; a resumed run must keep them.
 FIXED_ON_RESUME = ("style", "size", "source_size", "sketch_resize", "ngf", "inner_mult", "ndf", "num_downs", "upsample",
-                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "lambda_rare", "tune_heads", "epochs", "epochs_decay",
+                   "no_dropout", "batch_size", "lr", "beta1", "lambda_l1", "lambda_gan", "lambda_ssim", "lambda_grad", "lambda_rare", "d_highpass", "tune_heads", "epochs", "epochs_decay",
                    "steps", "jitter", "seed")
 # Their values in checkpoints written before the option existed.
-BEFORE_OPTION = {"inner_mult": DEFAULT_INNER_MULT, "lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "tune_heads": None}
+BEFORE_OPTION = {"inner_mult": DEFAULT_INNER_MULT, "lambda_ssim": 0.0, "lambda_grad": 0.0, "lambda_rare": 0.0, "d_highpass": 0.0, "tune_heads": None}
 
 
 def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
@@ -68,6 +68,12 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
     g.add_argument("--lambda-rare", type=float, default=0.0,
                    help="extra L1 weight on the pixels of rare elements (S/Se, P, metals, halogens, alkali: "
                         "their sketch codes); 0 = plain L1. A pixel's L1 counts 1 + this")
+    g.add_argument("--d-highpass", type=float, default=0.0, metavar="GAIN",
+                   help="also feed the discriminator GAIN x the Laplacian of each render (its fine detail); "
+                        "0 = pixels only, as in pix2pix. 10 puts the teachers' detail near the pixels' scale")
+    g.add_argument("--d-warmup", type=int, default=0, metavar="STEPS",
+                   help="at a new run's start, STEPS discriminator-only updates against the initial generator "
+                        "(a fresh D facing a trained G, e.g. with --init-from-onnx); needs --lambda-gan > 0")
     g.add_argument("--tune-heads", default=None, metavar="STYLES",
                    help="train only these styles' rows of the generator's last convolution (their heads), the "
                         "rest frozen and in eval mode (no dropout: the features the export computes); needs "
@@ -115,6 +121,12 @@ def parse_args(argv=None, description: str | None = None) -> argparse.Namespace:
         ap.error("--jitter must be >= 1")
     if a.steps is not None and a.steps < 1:
         ap.error("--steps must be >= 1")
+    if a.d_highpass < 0:
+        ap.error("--d-highpass must be >= 0")
+    if a.d_warmup < 0:
+        ap.error("--d-warmup must be >= 0")
+    if a.d_warmup and a.lambda_gan <= 0:
+        ap.error("--d-warmup trains the discriminator, which --lambda-gan 0 never uses")
     if a.init_from is not None and a.resume:
         ap.error("--init-from starts a new run; it cannot be combined with --resume")
     if a.tune_heads is not None:

@@ -138,8 +138,28 @@ class TrainRun:
         self.jlog.write(type="start", step=self.start_step, end_step=self.end_step, total_steps=total_steps,
                         data=data.info, device=str(self.device), bf16=args.bf16, threads=torch.get_num_threads(),
                         g_params=model.n_params, g_params_trained=model.n_trained)
+        if not args.resume and args.d_warmup:
+            self._warm_up_d(model, data, args.d_warmup)
         model.train()
         self.steps = StepLog(self.log, self.jlog, self.start_step, self.end_step, spe, args.log_every)
+
+    def _warm_up_d(self, model, data, steps: int) -> None:
+        """--d-warmup: D-only steps on the first training batches; logs D's losses at the start and end."""
+        t0 = time.perf_counter()
+        losses = model.warm_up_d(data.batch(i) for i in range(steps))
+        tenth = max(1, steps // 10)
+
+        def mean(rows: list[dict[str, float]], k: str) -> float:
+            return sum(r[k] for r in rows) / len(rows)
+
+        first, last = losses[:tenth], losses[-tenth:]
+        rec = {f"{k}_{when}": round(mean(rows, k), 5) for when, rows in (("first", first), ("last", last))
+               for k in ("D_real", "D_fake")}
+        self.log.info("D warm-up: %d D-only steps in %.0f s; D_real/D_fake %.4f/%.4f over the first %d, "
+                      "%.4f/%.4f over the last %d (ln 2 = 0.6931: D cannot tell them apart)", steps,
+                      time.perf_counter() - t0, rec["D_real_first"], rec["D_fake_first"], tenth,
+                      rec["D_real_last"], rec["D_fake_last"], tenth)
+        self.jlog.write(type="d_warmup", steps=steps, s=round(time.perf_counter() - t0, 1), **rec)
 
     def _resume(self, ck_path: Path) -> dict:
         """Loads weights, optimiser states, the RNG, step and training time; the checkpoint (for the
@@ -187,14 +207,18 @@ class TrainRun:
         if ck["arch"] != self.model.arch:
             self.log.error("--init-from: architecture differs (checkpoint %s, now %s)", ck["arch"], self.model.arch)
             raise Abort(2)
-        self.model.load_nets(ck)
+        # A D that sees other inputs (--d-highpass) cannot take the old D's weights: it starts fresh.
+        was_hp = ck["config"].get("d_highpass", BEFORE_OPTION["d_highpass"])
+        same_d = was_hp == self.model.d_highpass
+        self.model.load_nets(ck, d=same_d)
         self.init = {"checkpoint": str(src), "step": ck["step"], "size": ck["config"]["size"],
                      "wall_s": ck["wall_s"], "n_train": ck["data"]["n_train"],
                      "sketch_version": ck["data"].get("sketch_version"),
                      "initialised_from": ck.get("init")}  # the whole warm-start chain
         self._check_warm_version("--init-from")
         (self.dir / "init_from.json").write_text(json.dumps(self.init, indent=2) + "\n")
-        self.log.info("initialised G and D from %s (step %d at size %s)", src, ck["step"], ck["config"]["size"])
+        self.log.info("initialised G%s from %s (step %d at size %s)%s", " and D" if same_d else "", src, ck["step"],
+                      ck["config"]["size"], "" if same_d else f"; D fresh (--d-highpass {was_hp} there)")
 
     def _warm_start_onnx(self, spec: str) -> None:
         """G from shipped ONNX models (D stays freshly initialised); init_from.json."""

@@ -2,8 +2,8 @@
 # End-to-end smoke test of training/pix2pix on a tiny dataset built from
 # training/samples (never a product model): train, interrupt + resume (checked
 # bit-identical to an uninterrupted run), export, Rust `verify` and `render`,
-# evaluate, a generator for all styles (a graph per style, the weights shared), a head tuned on
-# its frozen trunk, and step timings. Everything goes under $SMOKE (default
+# evaluate, a generator for all styles (a graph per style, the weights shared), a fine-tune's
+# warmed-up Laplacian-input D, a head tuned on its frozen trunk, and step timings. Everything goes under $SMOKE (default
 # /tmp/p2p-smoke); nothing is written to models/. Takes ~10 min on 2 busy cores.
 #
 #   training/pix2pix/scripts/smoke_test.sh            # all
@@ -77,10 +77,14 @@ done
 run evaluate.py --manifest "$S/models-all/manifest.json" --id chalk_shadow-256-all "${common[@]}" \
     --out-dir "$S/eval-all" --timing-sizes "" 2>/dev/null
 
-echo "== a new run from the exported models alone (--init-from-onnx; it checks their golden outputs)"
+echo "== a new run from the exported models alone (--init-from-onnx; it checks their golden outputs), its fresh"
+echo "   Laplacian-input D warmed up first (--d-highpass, --d-warmup)"
 run train.py --style all --size 256 "${common[@]}" --run-dir "$S/runs/all-from-onnx" --bf16 --max-steps 2 \
+    --d-highpass 10 --d-warmup 3 \
     --init-from-onnx "$S/models-all/manifest.json:simple_surf-256-all,chalk-256-all,chalk_shadow-256-all" 2>/dev/null
 grep -q '"step": 10' "$S/runs/all-from-onnx/init_from.json"
+grep -q '"type": "d_warmup", "steps": 3,' "$S/runs/all-from-onnx/log.jsonl" \
+    || { echo "error: no D warm-up record in all-from-onnx/log.jsonl" >&2; exit 1; }
 
 echo "== one style's head tuned on the frozen trunk (--tune-heads, with --lambda-rare): only its graph changes"
 rm -rf "$S/models-tuned"; cp -r "$S/models-all" "$S/models-tuned"
