@@ -116,7 +116,7 @@ class PatchDiscriminator(nn.Module):
     highpass > 0 also feeds it highpass x the Laplacian of every channel after the sketch's 3 (the
     renders). The teachers' fine detail is a few levels on smooth shading: from pixels alone this D
     does not learn in 250 steps to tell a 5x5 box blur of the teacher from the teacher, nor a
-    trained generator's output, while with the Laplacian it tells the blur apart within 60
+    trained generator's output, while with the Laplacian it tells the blur apart within 75
     (README.md "A discriminator that sees detail").
     """
 

@@ -155,11 +155,11 @@ class TrainRun:
         first, last = losses[:tenth], losses[-tenth:]
         rec = {f"{k}_{when}": round(mean(rows, k), 5) for when, rows in (("first", first), ("last", last))
                for k in ("D_real", "D_fake")}
+        secs = time.perf_counter() - t0
         self.log.info("D warm-up: %d D-only steps in %.0f s; D_real/D_fake %.4f/%.4f over the first %d, "
-                      "%.4f/%.4f over the last %d (ln 2 = 0.6931: D cannot tell them apart)", steps,
-                      time.perf_counter() - t0, rec["D_real_first"], rec["D_fake_first"], tenth,
-                      rec["D_real_last"], rec["D_fake_last"], tenth)
-        self.jlog.write(type="d_warmup", steps=steps, s=round(time.perf_counter() - t0, 1), **rec)
+                      "%.4f/%.4f over the last %d (ln 2 = 0.6931: D cannot tell them apart)", steps, secs,
+                      rec["D_real_first"], rec["D_fake_first"], tenth, rec["D_real_last"], rec["D_fake_last"], tenth)
+        self.jlog.write(type="d_warmup", steps=steps, s=round(secs, 1), **rec)
 
     def _resume(self, ck_path: Path) -> dict:
         """Loads weights, optimiser states, the RNG, step and training time; the checkpoint (for the

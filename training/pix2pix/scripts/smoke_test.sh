@@ -3,8 +3,9 @@
 # training/samples (never a product model): train, interrupt + resume (checked
 # bit-identical to an uninterrupted run), export, Rust `verify` and `render`,
 # evaluate, a generator for all styles (a graph per style, the weights shared), a fine-tune's
-# warmed-up Laplacian-input D, a head tuned on its frozen trunk, and step timings. Everything goes under $SMOKE (default
-# /tmp/p2p-smoke); nothing is written to models/. Takes ~10 min on 2 busy cores.
+# warmed-up Laplacian-input D, a head tuned on its frozen trunk, and step timings. Everything
+# goes under $SMOKE (default /tmp/p2p-smoke); nothing is written to models/. Takes ~10 min on
+# 2 busy cores.
 #
 #   training/pix2pix/scripts/smoke_test.sh            # all
 #   STEPS=30 TIMING_REPS=6 training/pix2pix/scripts/smoke_test.sh
