@@ -21,6 +21,8 @@
 # Run folders are <styles>-<size>: chalk-512, all-512, simple_surf+chalk-512.
 # A run started before JITTER existed resumes only with JITTER=1.1171875 (its jitter).
 # STAGES="512" runs only that stage (default "256 512"; "512" with INIT_ONNX).
+# D_WARMUP_512=N: N discriminator-only steps before the 512² stage starts (train.py --d-warmup;
+# the 256² stage has no GAN, so it cannot take the option), e.g. for a fine-tune with a fresh D.
 #
 # Defaults: L1 + 50 x (1 - SSIM) (LAMBDA_SSIM; it beat L1 alone and L1 + PatchGAN at
 # equal steps, README.md "Loss comparison"), no GAN at 256² and a weak one (LAMBDA_GAN_512 0.1) at 512²
@@ -46,6 +48,7 @@ INIT_RUNS="${INIT_RUNS:-}"
 STAGES="${STAGES:-$([ -n "$INIT_ONNX" ] && echo 512 || echo "256 512")}"
 LAMBDA_SSIM="${LAMBDA_SSIM:-50}"
 LAMBDA_GAN_512="${LAMBDA_GAN_512:-0.1}"  # a weak PatchGAN in the last stage only (0 = none)
+D_WARMUP_512="${D_WARMUP_512:-0}"
 JITTER="${JITTER:-1}"  # train.py --jitter: resize factor before the random crop (1 = off)
 [ -x "$py" ] || { echo "error: run $here/setup.sh first" >&2; exit 1; }
 # shellcheck source=styles.sh
@@ -70,9 +73,9 @@ stage() {
     local start=("$@")
     if compgen -G "$dir/checkpoints/ckpt-*.pt" >/dev/null; then start=(--resume); fi
     echo "== $style $size²: $steps steps -> $dir"
-    local gan=0
-    [ "$size" = 512 ] && gan="$LAMBDA_GAN_512"
-    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan "$gan" --lambda-ssim "$LAMBDA_SSIM" --jitter "$JITTER" --device "$DEVICE" \
+    local gan=0 warmup=0
+    [ "$size" = 512 ] && gan="$LAMBDA_GAN_512" && warmup="$D_WARMUP_512"
+    "$py" "$top/train.py" --style "$style" --size "$size" --steps "$steps" --bf16 --lambda-gan "$gan" --d-warmup "$warmup" --lambda-ssim "$LAMBDA_SSIM" --jitter "$JITTER" --device "$DEVICE" \
         --threads "$THREADS" --run-dir "$dir" "${start[@]}" "${extra[@]}"
 }
 
