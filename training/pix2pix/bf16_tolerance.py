@@ -32,11 +32,11 @@ def main(argv=None) -> int:
         try:
             t = measure(a.models / m["file"], a.models / g["input"], a.models / g["output"], m.get("output", "render"))
         except BackendUnavailable as e:
-            sys.exit(f"error: {e}; run this on an Intel CPU (one with AMX or AVX512-BF16 for the fast path)")
+            sys.exit(f"error: {e}; run this on a CPU with AMX or AVX512-BF16")
         measured = t.pop("measured")
         g["bf16"] = t
         print(f"{m['id']}: bf16 max |diff| {measured['max_abs']:.4f}, mean {measured['mean_abs'] * 127.5:.3f} grey "
-              f"levels -> tolerance max {t['max_abs']}, mean {t['mean_abs']}")
+              f"levels ({measured['engine']}) -> tolerance max {t['max_abs']}, mean {t['mean_abs']}")
     path.write_text(json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
     return 0
 

@@ -319,19 +319,19 @@ def _export(args, stage: list[Path]) -> int:
             raise ExportError(f"model outputs at {s}x{s} have shapes {sorted(shapes)}")
 
     # The bf16 fast path (OpenVINO EP) gets a tolerance measured on the golden input, per output;
-    # where the plugin cannot run, none (the service then serves the model in f32 only).
+    # where neither the plugin nor OpenVINO alone runs bf16, none (the service then serves the model in f32 only).
     bf16 = {}
     try:
         for st in styles:
             bf16[st] = measure_bf16(files[st], gin_path, gout_paths[st], outputs[st])
             m = bf16[st].pop("measured")
             print(f"OpenVINO bf16 on the golden input ({outputs[st]}): max |diff| {m['max_abs']:.4f}, "
-                  f"mean {m['mean_abs'] * 127.5:.3f} grey levels")
+                  f"mean {m['mean_abs'] * 127.5:.3f} grey levels ({m['engine']})")
     except BackendUnavailable as e:
         bf16 = {}
         print(f"warning: no bf16 tolerance recorded ({e}): the service serves {', '.join(ids.values())} in f32 "
-              f"only until `bf16_tolerance.py --models {final_dir}` runs on a CPU the plugin serves (one with AMX "
-              f"or AVX512-BF16 for the fast path); tests/reference.rs refuses shipped models without one",
+              f"only until `bf16_tolerance.py --models {final_dir}` runs on a CPU with AMX or AVX512-BF16; "
+              f"tests/reference.rs refuses shipped models without one on CPUs the plugin serves",
               file=sys.stderr)
     digests = {st: sha256(files[st]) for st in styles}
     spe = ck["schedule"]["steps_per_epoch"]

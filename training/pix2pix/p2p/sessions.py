@@ -21,11 +21,16 @@ class BackendUnavailable(RuntimeError):
     """The backend cannot run on this machine (not a fault of the model)."""
 
 
+_registered = False  # the plugin library is registered once per process (a second time is an error)
+
+
 def _openvino_cpu_devices():
     import onnxruntime_ep_openvino as ovep
 
-    if not any(d.ep_name == ovep.get_ep_name() for d in ort.get_ep_devices()):
+    global _registered
+    if not _registered and not any(d.ep_name == ovep.get_ep_name() for d in ort.get_ep_devices()):
         ort.register_execution_provider_library("openvino", ovep.get_library_path())
+    _registered = True  # also where it lists no device, e.g. on an AMD CPU
     devices = [d for d in ort.get_ep_devices()
                if d.ep_name == ovep.get_ep_name() and d.ep_metadata.get("ov_device") == "CPU"]
     if not devices:
