@@ -88,6 +88,15 @@ fn bench(c: &mut Criterion) {
     c.bench_function("5iy4_1024_surface2", |b| {
         b.iter(|| sketch::draw(&scene, SketchMode::Surface2, &Layers::default()))
     });
+    // p2p-surface-4 (the shipped models' sketch: surface-1 plus an ordered dither).
+    for (name, sc) in [
+        ("5iy4_1024_surface4", &scene),
+        ("5iy4_1024_dist60_surface4", &close),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| sketch::draw(sc, SketchMode::Surface4, &Layers::default()))
+        });
+    }
     c.bench_function("5iy4_1024_dist60_surface3", |b| {
         b.iter(|| sketch::draw(&close, SketchMode::Surface3, &Layers::default()))
     });
