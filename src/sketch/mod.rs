@@ -14,7 +14,7 @@
 //!   from the nearest atom surface instead of the camera, over
 //!   max(d_max − d_near, 40 Å): the coordinate of the teacher's fog, and
 //!   finer depth steps in close-ups.
-//! - `Surface` (the round-4 simple_surf and chalk models): the
+//! - `Surface` (round 4's simple_surf and chalk models): the
 //!   visible sphere surfaces, depth-tested per pixel (blue = the surface's
 //!   depth on `Near`'s scale), so overlapping atoms meet where their
 //!   spheres intersect instead of at the nearer disc's rim; the simple
@@ -27,7 +27,8 @@
 //!   two spheres intersect (`surface::draw_creases`), the crease the
 //!   teacher shades between bonded atoms of one element, which the other
 //!   modes show only as a kink in the blue.
-//! - `Surface4` (a candidate encoding): `Surface` with a 4×4 ordered dither
+//! - `Surface4` (the shipped simple_surf and chalk models, round 7a):
+//!   `Surface` with a 4×4 ordered dither
 //!   on the full sketch's blue before rounding, so the linear scale's
 //!   terraces on large close-up spheres become a fine pattern with the
 //!   depth as its local mean (`Surface2`'s square root instead stretches a
