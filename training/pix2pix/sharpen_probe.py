@@ -85,6 +85,8 @@ def main(argv=None) -> int:
     masks = a.unsharp or [(1.0, 0.25), (1.0, 0.5), (1.0, 1.0), (2.0, 0.5)]
     if a.band_sigma <= 0:
         ap.error("--band-sigma must be > 0")
+    if a.view and not a.depth_bias:
+        ap.error("--view is for --depth-bias")
 
     entry = next((m for m in json.loads(a.manifest.read_text()).get("models", []) if m.get("id") == a.id), None)
     if entry is None:
@@ -111,13 +113,18 @@ def main(argv=None) -> int:
         sketch, teacher = np.asarray(sk[i]), np.asarray(tg[i])
         out = D.to_image_np(sess.run([output], {"sketch": D.to_tensor_np(sketch)})[0]).astype(np.float64)
         t = teacher.astype(np.float64)
-        lo_out, lo_t = blur(out, a.band_sigma), blur(t, a.band_sigma)
-        imgs = [out] + [out + k * (out - blur(out, s)) for s, k in masks]
+        blurred = {s: blur(out, s) for s in {s for s, _ in masks} | {a.band_sigma}}  # each sigma once
+        lo_out, lo_t = blurred[a.band_sigma], blur(t, a.band_sigma)
+        imgs = [out] + [out + k * (out - blurred[s]) for s, k in masks]
         imgs += [lo_t + (out - lo_out), lo_out + (t - lo_t)]
-        rows.append((v.bucket, {c: (ssim(to_u8(im), teacher), F.sharpness_ratio(to_u8(im), teacher, sketch))
-                                for c, im in zip(cols, imgs)}))
+        scores = {}
+        for c, im in zip(cols, imgs):
+            u8 = to_u8(im)
+            scores[c] = (ssim(u8, teacher), F.sharpness_ratio(u8, teacher, sketch))
+        rows.append((v.bucket, scores))
         if a.depth_bias:
-            for key in [k for k in ("close", v.id) if k == v.bucket or k in a.view]:
+            keys = (["close"] if v.bucket == "close" else []) + ([v.id] if v.id in a.view else [])
+            for key in keys:
                 add_depth_bias(bias.setdefault(key, np.zeros((DEPTH_BINS, 2))), out, teacher, sketch)
 
     print(f"{a.id} on {len(views)} {a.split} views at {size}²: SSIM / sharpness ratio "

@@ -43,7 +43,7 @@ def run_openvino_runtime(model: Path, x: np.ndarray, output: str) -> np.ndarray:
     import openvino as ov
 
     compiled = ov.Core().compile_model(str(model), "CPU", {"INFERENCE_PRECISION_HINT": "bf16"})
-    if str(compiled.get_property("INFERENCE_PRECISION_HINT")) != "<Type: 'bfloat16'>":
+    if compiled.get_property("INFERENCE_PRECISION_HINT") != ov.Type.bf16:
         raise BackendUnavailable("OpenVINO's CPU plugin does not run bf16 on this CPU")
     return compiled(x)[compiled.output(output)]
 
