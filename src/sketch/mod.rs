@@ -27,7 +27,7 @@
 //!   two spheres intersect (`surface::draw_creases`), the crease the
 //!   teacher shades between bonded atoms of one element, which the other
 //!   modes show only as a kink in the blue.
-//! - `Surface4` (the shipped simple_surf and chalk models, round 7a):
+//! - `Surface4` (the shipped simple_surf and chalk models, rounds 7a and 8):
 //!   `Surface` with a 4×4 ordered dither
 //!   on the full sketch's blue before rounding, so the linear scale's
 //!   terraces on large close-up spheres become a fine pattern with the

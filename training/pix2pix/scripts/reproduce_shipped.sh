@@ -2,8 +2,8 @@
 # Re-run the exact training chains of the shipped models (README.md, "Shipped
 # models"), from the dataset of `make dataset`, then export them into models/:
 #
-# simple_surf-512, chalk-512: round 7a, one generator for the two styles on sketch
-#   version p2p-surface-4, fine-tuned in two steps from round 4 (p2p-surface-1;
+# simple_surf-512, chalk-512: round 8, one generator for the two styles on sketch
+#   version p2p-surface-4, fine-tuned in three steps from round 4 (p2p-surface-1;
 #   train_style.sh's defaults: L1 + 50·SSIM, no jitter; --lambda-rare 10):
 #   round 4, 256²: 12000 steps; train views 0-784 to step 9000 and 0-792 to step
 #         9150 on one thread, then 0-797 on two threads (the dataset grew during
@@ -12,7 +12,9 @@
 #         two threads; exported (its fp16 weights are what round 6f starts from);
 #   round 6f: 1500 512² steps from round 4's exported graphs onto p2p-surface-4,
 #         PatchGAN λ 0.3 (a fresh D), LR 1e-4, views 0-215;
-#   round 7a: 4000 512² steps from round 6f, L1 + SSIM only, LR 1e-4, views 0-417.
+#   round 7a: 4000 512² steps from round 6f, L1 + SSIM only, LR 1e-4, views 0-417;
+#   round 8: 2500 512² steps from round 7a, the same loss and LR, views 0-468 and
+#         600-860 (the first views of the grown corpus: make_dataset.py --first 600).
 # chalk_shadow-512: chalk-512's graph plus the computed floor shadow (src/floor.rs):
 #   export_style.sh writes that entry with each export of chalk-512 (floor_entry.py).
 # Each export writes its own manifest entries (two graphs on all-512.weights).
@@ -38,5 +40,7 @@ INIT_ONNX="$models/manifest.json:simple_surf-512,chalk-512" RUNS="$ROOT/runs-r6f
     LAMBDA_GAN_512=0.3 "$here/train_style.sh" "${r7[@]}" --views 0-215 --val-every 500
 RUNS="$ROOT/runs-r7a" INIT_RUNS="$ROOT/runs-r6f" STAGES=512 STEPS_512=4000 THREADS=2 LAMBDA_GAN_512=0 \
     "$here/train_style.sh" "${r7[@]}" --views 0-417 --val-every 1000
-RUNS="$ROOT/runs-r7a" "$here/export_style.sh" simple_surf,chalk
+RUNS="$ROOT/runs-r8" INIT_RUNS="$ROOT/runs-r7a" STAGES=512 STEPS_512=2500 THREADS=2 LAMBDA_GAN_512=0 \
+    "$here/train_style.sh" "${r7[@]}" --views 0-468,600-860 --val-every 1000
+RUNS="$ROOT/runs-r8" "$here/export_style.sh" simple_surf,chalk
 
