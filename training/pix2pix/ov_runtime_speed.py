@@ -23,6 +23,7 @@ import numpy as np
 from PIL import Image
 
 from p2p import cpuinfo
+from p2p.bf16 import image_tensor
 from p2p.sessions import make_session
 
 
@@ -52,7 +53,7 @@ def main() -> None:
         raise SystemExit(f"{args.manifest}: no model with id {args.id!r}")
     root = args.manifest.parent
     model, output = root / entry["file"], entry["output"]
-    golden = Image.open(root / entry["golden"]["input"]).convert("RGB")
+    golden = Image.open(root / entry["golden"]["input"])
 
     core = ov.Core()
     print(f"{cpuinfo.vendor()} CPU ({core.get_property('CPU', 'FULL_DEVICE_NAME')}), {args.threads} threads, "
@@ -61,8 +62,7 @@ def main() -> None:
     print("| --- | ---: | ---: | ---: | ---: | ---: |")
     cpu = make_session(model, "cpu", threads=args.threads)
     for size in (int(s) for s in args.sizes.split(",")):
-        img = np.asarray(golden.resize((size, size), Image.NEAREST), dtype=np.float32)
-        x = (img / np.float32(127.5) - np.float32(1.0)).transpose(2, 0, 1)[None].copy()
+        x = image_tensor(golden.resize((size, size), Image.NEAREST))
         ref = cpu.run([output], {entry["input"]: x})[0]
         row = {"cpu": median_ms(lambda: cpu.run([output], {entry["input"]: x}), args.runs)}
         graph = core.read_model(str(model))

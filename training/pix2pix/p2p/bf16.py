@@ -33,9 +33,14 @@ MIN_MAX_ABS = 0.05  # AMX and AVX512-BF16 kernels round differently: room for bo
 MARGIN = 2.0
 
 
-def to_tensor(png: Path) -> np.ndarray:
-    img = np.asarray(Image.open(png).convert("RGB"), dtype=np.float32)
+def image_tensor(image: Image.Image) -> np.ndarray:
+    """An RGB sketch as the generator's input: NCHW float32 in [-1, 1]."""
+    img = np.asarray(image.convert("RGB"), dtype=np.float32)
     return (img / np.float32(127.5) - np.float32(1.0)).transpose(2, 0, 1)[None].copy()
+
+
+def to_tensor(png: Path) -> np.ndarray:
+    return image_tensor(Image.open(png))
 
 
 def run_openvino_runtime(model: Path, x: np.ndarray, output: str) -> np.ndarray:
